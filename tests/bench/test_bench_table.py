@@ -70,30 +70,66 @@ def test_unknown_scenario_or_mode_is_a_one_line_error(args, word, tmp_path):
 
 
 def test_a_stale_cache_is_simulated_again(smoke_dir, tmp_path):
-    """The real simulator: a folder whose scenario.yaml matches is used as it is (placeholder
-    files in it stay); one whose scenario.yaml differs is simulated again (one more smoke run,
-    ~30 s of CPU) and, the simulator being deterministic, holds the session's smoke recording
-    byte for byte."""
+    """The real simulator: a folder whose scenario.yaml and simulator revision match is used as
+    it is (placeholder files in it stay); one made by another simulator revision is simulated
+    again (one more smoke run, ~30 s of CPU), says why, and, the simulator being deterministic,
+    holds the session's smoke recording byte for byte."""
     import filecmp
     import shutil
 
     import yaml
 
     from lviq.bench.command import cached_recording
+    from lviq.sim import SIMULATOR_REVISION
 
     folder = tmp_path / "smoke"
     folder.mkdir()
     for name in ("recording.mcap", "groundtruth.tum"):
         (folder / name).write_bytes(b"placeholder")
-    shutil.copy(smoke_dir / "scenario.yaml", folder / "scenario.yaml")
+    for name in ("scenario.yaml", "simulator.yaml"):
+        shutil.copy(smoke_dir / name, folder / name)
     said = []
     assert cached_recording("smoke", tmp_path, echo=said.append) == folder  # matches: reused
     assert (folder / "recording.mcap").read_bytes() == b"placeholder" and "cached recording" in said[-1]
 
-    scenario = yaml.safe_load((smoke_dir / "scenario.yaml").read_text())
-    (folder / "scenario.yaml").write_text(yaml.safe_dump({**scenario, "seed": scenario["seed"] + 1}))
+    (folder / "simulator.yaml").write_text(yaml.safe_dump({"revision": SIMULATOR_REVISION + 1}))
     assert cached_recording("smoke", tmp_path, echo=said.append) == folder
     assert "simulating into" in said[-1]
-    for name in ("recording.mcap", "groundtruth.tum", "scenario.yaml"):
+    assert f"made by revision {SIMULATOR_REVISION + 1}, this is simulator revision {SIMULATOR_REVISION}" in said[-1]
+    for name in ("recording.mcap", "groundtruth.tum", "scenario.yaml", "simulator.yaml"):
         assert filecmp.cmp(folder / name, smoke_dir / name, shallow=False), name
     assert cached_recording("smoke", tmp_path, echo=said.append) == folder and "cached recording" in said[-1]
+
+
+def test_stale_reason(smoke_dir, tmp_path):
+    """What makes a cached folder stale, without simulating: a missing recording, another
+    scenario, another simulator revision, or no revision at all (a cache from before revisions
+    were recorded)."""
+    import shutil
+
+    import yaml
+
+    from lviq.bench.command import stale_reason
+    from lviq.sim import SIMULATOR_REVISION, load_scenario, recording_revision
+
+    want = load_scenario("smoke").model_dump()
+    folder = tmp_path / "smoke"
+    folder.mkdir()
+    assert stale_reason(folder, want) == "no cached recording"
+    for name in ("recording.mcap", "groundtruth.tum"):
+        (folder / name).write_bytes(b"placeholder")
+    for name in ("scenario.yaml", "simulator.yaml"):
+        shutil.copy(smoke_dir / name, folder / name)
+    assert recording_revision(folder) == SIMULATOR_REVISION >= 1
+    assert stale_reason(folder, want) is None
+    assert "scenario.yaml differs" in stale_reason(folder, {**want, "seed": want["seed"] + 1})
+
+    (folder / "simulator.yaml").write_text(yaml.safe_dump({"revision": SIMULATOR_REVISION + 1}))
+    assert f"made by revision {SIMULATOR_REVISION + 1}," in stale_reason(folder, want)
+    for text in ("revision: [1]\n", ": not yaml: [\n"):  # unreadable: no revision
+        (folder / "simulator.yaml").write_text(text)
+        assert recording_revision(folder) == 0 and "before revisions were recorded" in stale_reason(folder, want)
+    (folder / "simulator.yaml").unlink()
+    assert recording_revision(folder) == 0
+    assert stale_reason(folder, want) == ("the cached recording was made by a simulator from before revisions were "
+                                          f"recorded, this is simulator revision {SIMULATOR_REVISION}")

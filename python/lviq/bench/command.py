@@ -1,7 +1,8 @@
 """`lviq bench`: the accuracy and timing table over simulated scenarios (registered in lviq/cli.py).
 
 Recordings are simulated into the cache (one folder per scenario) and reused while their
-scenario.yaml matches the resolved built-in scenario. Exit codes: 0 the table was written;
+scenario.yaml matches the resolved built-in scenario and their simulator.yaml holds this
+simulator's revision (lviq.sim.SIMULATOR_REVISION). Exit codes: 0 the table was written;
 2 a user error (unknown scenario or mode), one line and no traceback.
 """
 
@@ -30,22 +31,38 @@ def _names(text: str) -> List[str]:
     return [n.strip() for n in text.split(",") if n.strip()]
 
 
+def stale_reason(folder: Path, want: dict) -> Optional[str]:
+    """Why the recording in `folder` is not one of scenario `want` (a resolved model_dump) by
+    this simulator; None when it can be reused."""
+    from lviq.sim import SIMULATOR_REVISION, recording_revision
+
+    if not (folder / "recording.mcap").is_file() or not (folder / "groundtruth.tum").is_file():
+        return "no cached recording"
+    try:
+        have = yaml.safe_load((folder / "scenario.yaml").read_text())
+    except (OSError, yaml.YAMLError):
+        have = None
+    # Compare through YAML, the form the simulator wrote it in (tuples become lists there).
+    if have != yaml.safe_load(yaml.safe_dump(want)):
+        return "the cached scenario.yaml differs from the scenario"
+    revision = recording_revision(folder)
+    if revision != SIMULATOR_REVISION:
+        made_by = f"revision {revision}" if revision else "a simulator from before revisions were recorded"
+        return f"the cached recording was made by {made_by}, this is simulator revision {SIMULATOR_REVISION}"
+    return None
+
+
 def cached_recording(name: str, cache: Path, echo=print) -> Path:
     """The cached recording of built-in scenario `name`, simulated first when missing or stale."""
     from lviq.sim import load_scenario, simulate
 
     want = load_scenario(name).model_dump()
     folder = cache / name
-    try:
-        have = yaml.safe_load((folder / "scenario.yaml").read_text())
-    except (OSError, yaml.YAMLError):
-        have = None
-    # Compare through YAML, the form the simulator wrote it in (tuples become lists there).
-    if have == yaml.safe_load(yaml.safe_dump(want)) and (folder / "recording.mcap").is_file() \
-            and (folder / "groundtruth.tum").is_file():
+    reason = stale_reason(folder, want)
+    if reason is None:
         echo(f"{name}: cached recording {folder}")
         return folder
-    echo(f"{name}: simulating into {folder} (takes a while for the long scenarios)")
+    echo(f"{name}: simulating into {folder}: {reason} (takes a while for the long scenarios)")
     return Path(simulate(want, folder))
 
 

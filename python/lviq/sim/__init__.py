@@ -11,6 +11,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 _EXPORTS = {
     "simulate": "engine", "run": "engine", "SimResult": "engine", "Plan": "engine_plan",
+    "SIMULATOR_REVISION": "engine", "recording_revision": "engine",
     "Scenario": "scenario", "ScenarioError": "scenario", "load_scenario": "scenario", "builtin_names": "scenario",
 }
 __all__ = sorted(_EXPORTS)

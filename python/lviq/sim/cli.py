@@ -68,6 +68,7 @@ def simulate_command(
         except OSError as e:
             console.print(f"[red]error:[/red] cannot write {output}: {e}")
             raise typer.Exit(1)
-    console.print(f"wrote {result.recording}, groundtruth.tum, calibration.yaml, scenario.yaml in {result.out_dir}")
+    console.print(f"wrote {result.recording}, groundtruth.tum, calibration.yaml, scenario.yaml, simulator.yaml "
+                  f"in {result.out_dir}")
     if stats:
         console.print(format_stats(result))

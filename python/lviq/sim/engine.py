@@ -20,6 +20,25 @@ from .calibration import write_calibration
 from .engine_plan import Plan, sample_times  # noqa: F401  (re-exported)
 from .scenario import Scenario, ScenarioError, load_scenario
 
+# The simulator's revision, written to every recording's simulator.yaml. Bump it by hand in the
+# commit of any change that alters the generated data (a sensor model, the motion, the world,
+# the message layout): the recording cache of `lviq bench` re-simulates a recording whose
+# revision differs, since its scenario.yaml alone cannot tell an upgraded simulator. Recordings
+# from before the revision was kept have no simulator.yaml and count as revision 0.
+# Revisions: 1 = the simulator since commit 1dc242c (each IMU sample the mean over its interval).
+SIMULATOR_REVISION = 1
+REVISION_FILE = "simulator.yaml"
+
+
+def recording_revision(folder: Union[str, Path]) -> int:
+    """The simulator revision that made the recording in `folder` (0: none recorded or unreadable)."""
+    try:
+        meta = yaml.safe_load((Path(folder) / REVISION_FILE).read_text())
+    except (OSError, yaml.YAMLError):
+        return 0
+    revision = meta.get("revision") if isinstance(meta, dict) else None
+    return revision if type(revision) is int else 0  # not a bool
+
 
 @dataclass
 class SimResult:
@@ -49,7 +68,7 @@ def run(scenario: Union[str, Path, dict, Scenario], out_dir: Union[str, Path], f
     gen = BlockGenerator(resolved, fmt == "bag1", sensors=workers == 1)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    for old in ("recording.mcap", "recording.bag"):
+    for old in ("recording.mcap", "recording.bag", REVISION_FILE):  # a run cut short leaves no revision
         (out / old).unlink(missing_ok=True)
     (out / "scenario.yaml").write_text(yaml.safe_dump(resolved, sort_keys=False, default_flow_style=None))
     write_calibration(out / "calibration.yaml", sc, gen.plan.rig, gen.plan.robot)
@@ -64,6 +83,7 @@ def run(scenario: Union[str, Path, dict, Scenario], out_dir: Union[str, Path], f
                 if progress:
                     progress((b + 1) / n)
         path = writer.close()
+        (out / REVISION_FILE).write_text(yaml.safe_dump({"revision": SIMULATOR_REVISION}))
     finally:
         gen.close()
     size = sum(f.stat().st_size for f in out.iterdir() if f.is_file())
@@ -107,7 +127,7 @@ def simulate(scenario: Union[str, Path, dict, Scenario], out_dir: Union[str, Pat
              progress: Optional[Callable[[float], None]] = None, workers: Optional[int] = None) -> Path:
     """Generate a recording of `scenario` (built-in name, YAML path or dict) into out_dir.
 
-    Writes recording.mcap (or recording.bag with fmt='bag1'), groundtruth.tum, calibration.yaml
-    and scenario.yaml; returns out_dir. The same scenario and seed give the same bytes, whatever
+    Writes recording.mcap (or recording.bag with fmt='bag1'), groundtruth.tum, calibration.yaml,
+    scenario.yaml and simulator.yaml (SIMULATOR_REVISION, written last); returns out_dir. The same scenario and seed give the same bytes, whatever
     the number of worker processes."""
     return run(scenario, out_dir, fmt, progress, workers).out_dir
