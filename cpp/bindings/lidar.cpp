@@ -266,6 +266,7 @@ void bindLidar(py::module_& m) {
       .def_readwrite("background_refit", &VoxelMapConfig::background_refit)
       .def_readwrite("match_sigma_num", &VoxelMapConfig::match_sigma_num)
       .def_readwrite("match_radius_factor", &VoxelMapConfig::match_radius_factor)
+      .def_readwrite("eviction_slack", &VoxelMapConfig::eviction_slack)
       .def("validate", &VoxelMapConfig::validate);
 
   py::class_<VoxelMap>(lidar, "VoxelMap")

@@ -245,6 +245,7 @@ TEST(VoxelMap, PlaneCountAndEvictionStayExactWhenSweepsAreSkipped) {
   const std::vector<testing::ScenePlane> corridor = {
       {Vec3::UnitY(), -2.0}, {-Vec3::UnitY(), -2.0}, {Vec3::UnitZ(), -0.5}, {-Vec3::UnitZ(), -2.5}};
   VoxelMapConfig cfg = baseConfig();
+  cfg.eviction_slack = 0.0;
   VoxelMap map(cfg);
   std::mt19937 rng(4);
   testing::ScanPattern pattern;
@@ -268,6 +269,39 @@ TEST(VoxelMap, PlaneCountAndEvictionStayExactWhenSweepsAreSkipped) {
   check(far);
   map.waitForBackgroundWork();
   check(far);
+}
+
+TEST(VoxelMap, EvictionSlackBoundsTheMapAndASweepCutsItToTheRadius) {
+  // With a slack, voxels up to radius·(1 + slack) away may stay between sweeps (far fewer
+  // sweeps), never farther; a sweep, when one runs, keeps only those within the radius.
+  const std::vector<testing::ScenePlane> corridor = {
+      {Vec3::UnitY(), -2.0}, {-Vec3::UnitY(), -2.0}, {Vec3::UnitZ(), -0.5}, {-Vec3::UnitZ(), -2.5}};
+  VoxelMapConfig cfg = baseConfig();
+  cfg.eviction_slack = 0.5;
+  VoxelMap map(cfg);
+  std::mt19937 rng(6);
+  testing::ScanPattern pattern;
+  pattern.columns = 360;
+  const double radius = 10.0, half_diagonal = 0.5 * std::sqrt(3.0) * cfg.voxel_size + 1e-9;
+  int sweeps_that_evicted = 0, calls_beyond_radius = 0;
+  for (int step = 0; step < 30; ++step) {
+    const Pose T{Mat3::Identity(), Vec3(1.0 * step, 0.0, 0.0)};
+    // A range a little beyond the radius: each scan reaches past it, but not past the slack.
+    map.insertScan(testing::sweep(corridor, pattern, testing::staticPose(T), 0.0, 0.02, &rng, 12.0).points, T);
+    const std::size_t removed = map.removeFarFrom(T.t, radius);
+    double farthest = 0.0;
+    for (const Plane& pl : map.planes()) farthest = std::max(farthest, (pl.center - T.t).norm());
+    EXPECT_LE(farthest, radius * (1.0 + cfg.eviction_slack) + half_diagonal) << "step " << step;
+    if (removed > 0) {
+      ++sweeps_that_evicted;
+      EXPECT_LE(farthest, radius + half_diagonal) << "step " << step;
+    }
+    calls_beyond_radius += farthest > radius + half_diagonal ? 1 : 0;
+  }
+  EXPECT_GT(sweeps_that_evicted, 2);
+  EXPECT_GT(calls_beyond_radius, 0) << "the slack never let a voxel stay: no sweep was skipped";
+  cfg.eviction_slack = -0.1;
+  EXPECT_THROW(VoxelMap{cfg}, std::invalid_argument);
 }
 
 TEST(VoxelMap, RejectsBadInput) {

@@ -91,6 +91,23 @@ def test_remove_far_from_bounds_the_map():
     assert np.linalg.norm(centers, axis=1).max() < 10.0 + 1.0
 
 
+def test_eviction_slack_skips_sweeps_until_a_voxel_may_be_beyond_it():
+    rng = np.random.default_rng(5)
+    assert lidar.VoxelMapConfig().eviction_slack == pytest.approx(0.1)
+    pts = floor_points(rng, n=20000, extent=12.0)
+    removed = {}
+    for slack in (0.0, 0.5):
+        vmap = lidar.VoxelMap(config(eviction_slack=slack))
+        vmap.insert(pts, iso(len(pts)))
+        vmap.remove_far_from(np.zeros(3), 15.0)  # the first call sweeps: all within 15 m
+        # 3 m on: some voxels are beyond 15 m, none beyond 15 * 1.5 m.
+        removed[slack] = vmap.remove_far_from(np.array([3.0, 0.0, 0.0]), 15.0)
+    assert removed[0.0] > 0
+    assert removed[0.5] == 0
+    with pytest.raises(ValueError, match="eviction_slack"):
+        lidar.VoxelMap(config(eviction_slack=-1.0))
+
+
 def test_bad_input_raises_value_error():
     vmap = lidar.VoxelMap(config())
     with pytest.raises(ValueError, match="covariances"):

@@ -36,18 +36,23 @@ void VoxelMapConfig::validate() const {
   if (num_threads < 1) fail("num_threads must be >= 1, got " + std::to_string(num_threads));
   if (!(match_sigma_num > 0.0) || !(match_radius_factor > 0.0)) fail("match factors must be > 0");
   if (!(noise.range_sigma > 0.0) || !(noise.bearing_sigma >= 0.0)) fail("noise sigmas must be positive");
+  if (!(eviction_slack >= 0.0)) fail("eviction_slack must be >= 0, got " + std::to_string(eviction_slack));
 }
 
 VoxelMap::Voxel::Voxel(const VoxelKey& k, double size) : key(k), tree(0, k.center(size), 0.5 * size) {}
 
 VoxelMap::VoxelMap(VoxelMapConfig config)
-    : config_((config.validate(), std::move(config))), shards_(kNumShards), dirty_(kNumShards) {}
+    : config_((config.validate(), std::move(config))),
+      match_radius_factor2_(config_.match_radius_factor * config_.match_radius_factor),
+      shards_(kNumShards),
+      dirty_(kNumShards),
+      by_shard_(kNumShards) {}
 
 VoxelMap::~VoxelMap() {
   try {
     background_.wait();
   } catch (...) {
-    // A failed refit has nothing left to report to once the map is going away.
+    // A failed job has nothing left to report to once the map is going away.
   }
 }
 
@@ -56,13 +61,7 @@ std::size_t VoxelMap::shardOf(const VoxelKey& key) const {
   return static_cast<std::size_t>(static_cast<std::uint64_t>(VoxelKeyHash{}(key)) >> 58) % kNumShards;
 }
 
-const VoxelMap::Voxel* VoxelMap::find(const VoxelKey& key) const {
-  const Shard& shard = shards_[shardOf(key)];
-  const auto it = shard.find(key);
-  return it == shard.end() ? nullptr : it->second.get();
-}
-
-void VoxelMap::insert(const std::vector<Vec3>& points, const std::vector<Mat3>& covs) {
+void VoxelMap::insert(std::vector<Vec3> points, std::vector<Mat3> covs) {
   if (points.size() != covs.size()) {
     throw std::invalid_argument("VoxelMap::insert: " + std::to_string(points.size()) + " points but " +
                                 std::to_string(covs.size()) + " covariances");
@@ -72,41 +71,48 @@ void VoxelMap::insert(const std::vector<Vec3>& points, const std::vector<Mat3>& 
       throw std::invalid_argument("VoxelMap::insert: point " + std::to_string(i) + " is not finite");
     }
   }
-  waitForBackgroundWork();
-
-  // Bucket by shard in input order, so each voxel receives its points in the same order
-  // whatever the number of workers.
-  std::vector<std::vector<std::uint32_t>> by_shard(kNumShards);
-  std::vector<VoxelKey> keys(points.size());
+  waitForBackgroundWork();  // the last insert's planes become visible, its buffers free
+  input_points_ = std::move(points);
+  input_covs_ = std::move(covs);
+  // The keys here, on the caller's thread: removeFarFrom's bound must include this insert.
+  input_keys_.resize(input_points_.size());
   double reach2 = 0.0;
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    keys[i] = VoxelKey::of(points[i], config_.voxel_size);
-    by_shard[shardOf(keys[i])].push_back(static_cast<std::uint32_t>(i));
-    if (swept_) reach2 = std::max(reach2, (keys[i].center(config_.voxel_size) - sweep_center_).squaredNorm());
+  for (std::size_t i = 0; i < input_points_.size(); ++i) {
+    input_keys_[i] = VoxelKey::of(input_points_[i], config_.voxel_size);
+    if (swept_) reach2 = std::max(reach2, (input_keys_[i].center(config_.voxel_size) - sweep_center_).squaredNorm());
   }
   sweep_reach_ = std::max(sweep_reach_, std::sqrt(reach2));
+  if (config_.background_refit) {
+    background_.submit([this] { addAndRefit(); });
+  } else {
+    addAndRefit();
+    publish();
+  }
+}
+
+void VoxelMap::addAndRefit() {
+  // Bucket by shard in input order, so each voxel receives its points in the same order
+  // whatever the number of workers.
+  for (auto& list : by_shard_) list.clear();
+  for (std::size_t i = 0; i < input_keys_.size(); ++i) {
+    by_shard_[shardOf(input_keys_[i])].push_back(static_cast<std::uint32_t>(i));
+  }
   const int workers = std::min<int>(config_.num_threads, kNumShards);
-  const bool inline_refit = !config_.background_refit;
   runParallel(workers, [&](int w) {
     for (std::size_t s = w; s < kNumShards; s += workers) {
       Shard& shard = shards_[s];
-      for (std::uint32_t i : by_shard[s]) {
-        auto& slot = shard[keys[i]];
-        if (!slot) slot = std::make_unique<Voxel>(keys[i], config_.voxel_size);
+      for (std::uint32_t i : by_shard_[s]) {
+        auto& slot = shard[input_keys_[i]];
+        if (!slot) slot = std::make_unique<Voxel>(input_keys_[i], config_.voxel_size);
         Voxel& voxel = *slot;
-        if (voxel.tree.add(points[i], covs[i], config_) && !voxel.queued) {
+        if (voxel.tree.add(input_points_[i], input_covs_[i], config_) && !voxel.queued) {
           voxel.queued = true;
           dirty_[s].push_back(&voxel);
         }
       }
     }
-    if (inline_refit) refitBatch(w, workers);
+    refitBatch(w, workers);
   });
-  if (inline_refit) {
-    publish();
-  } else {
-    background_.submit([this] { refitBatch(0, 1); });
-  }
 }
 
 void VoxelMap::insertScan(const std::vector<Vec3>& points_lidar, const Pose& T_world_lidar) {
@@ -116,7 +122,7 @@ void VoxelMap::insertScan(const std::vector<Vec3>& points_lidar, const Pose& T_w
     points[i] = T_world_lidar * points_lidar[i];
     covs[i] = T_world_lidar.R * rangeBearingCovariance(points_lidar[i], config_.noise) * T_world_lidar.R.transpose();
   }
-  insert(points, covs);
+  insert(std::move(points), std::move(covs));
 }
 
 void VoxelMap::refitBatch(std::size_t first_shard, std::size_t stride) {
@@ -132,10 +138,18 @@ void VoxelMap::refitBatch(std::size_t first_shard, std::size_t stride) {
 void VoxelMap::publish() {
   for (auto& list : dirty_) {
     for (Voxel* voxel : list) {
-      num_published_ += voxel->pending.size();
-      num_published_ -= voxel->published.size();
-      voxel->published.swap(voxel->pending);
       voxel->queued = false;
+      // Through the voxel's own pointer to its entry: no lookup for the thousands of voxels a
+      // scan touches (this runs on the caller's thread, before the next match).
+      if (voxel->published != nullptr) num_published_ -= voxel->published->size();
+      if (voxel->pending.empty()) {
+        if (voxel->published != nullptr) published_.erase(voxel->key);
+        voxel->published = nullptr;
+        continue;
+      }
+      num_published_ += voxel->pending.size();
+      if (voxel->published == nullptr) voxel->published = &published_[voxel->key];
+      voxel->published->swap(voxel->pending);  // the old planes' storage is reused by the next refit
     }
     list.clear();
   }
@@ -147,11 +161,12 @@ void VoxelMap::waitForBackgroundWork() {
 }
 
 std::size_t VoxelMap::removeFarFrom(const Vec3& position, double radius) {
-  waitForBackgroundWork();
   // Every centre c has |c − p| ≤ |c − sweep_center_| + |sweep_center_ − p| ≤ sweep_reach_ + moved;
   // the margin keeps rounding from skipping a voxel the sweep's own test would drop.
   const double moved = (position - sweep_center_).norm();
-  if (swept_ && sweep_reach_ + moved <= radius * (1.0 - 1e-9) - 1e-9) return 0;
+  const double reach = radius * (1.0 + config_.eviction_slack);
+  if (swept_ && sweep_reach_ + moved <= reach * (1.0 - 1e-9) - 1e-9) return 0;
+  waitForBackgroundWork();
   std::size_t removed = 0;
   const double r2 = radius * radius;
   double reach2 = 0.0;
@@ -159,7 +174,10 @@ std::size_t VoxelMap::removeFarFrom(const Vec3& position, double radius) {
     for (auto it = shard.begin(); it != shard.end();) {
       const double d2 = (it->first.center(config_.voxel_size) - position).squaredNorm();
       if (d2 > r2) {
-        num_published_ -= it->second->published.size();
+        if (it->second->published != nullptr) {
+          num_published_ -= it->second->published->size();
+          published_.erase(it->first);
+        }
         it = shard.erase(it);
         ++removed;
       } else {
@@ -176,13 +194,13 @@ std::size_t VoxelMap::removeFarFrom(const Vec3& position, double radius) {
 
 void VoxelMap::bestInVoxel(const VoxelKey& key, const Vec3& p, const Mat3& cov, PlaneMatch& best,
                            double& best_prob) const {
-  const Voxel* voxel = find(key);
-  if (voxel == nullptr) return;
-  for (const Plane& plane : voxel->published) {
+  const auto it = published_.find(key);
+  if (it == published_.end()) return;
+  for (const Plane& plane : it->second) {
     const double dist = plane.signedDistance(p);
     const double in_plane2 = (p - plane.center).squaredNorm() - dist * dist;
-    const double reach = config_.match_radius_factor * plane.radius();
-    if (in_plane2 > reach * reach) continue;
+    // The plane's extent is √λ2 (Plane::radius), compared squared.
+    if (in_plane2 > match_radius_factor2_ * std::max(plane.eigenvalues(2), 0.0)) continue;
     const double var = plane.distanceVariance(p, cov);
     if (!(var > 0.0) || std::abs(dist) > config_.match_sigma_num * std::sqrt(var)) continue;
     const double prob = std::exp(-0.5 * dist * dist / var) / std::sqrt(var);
@@ -193,7 +211,9 @@ void VoxelMap::bestInVoxel(const VoxelKey& key, const Vec3& p, const Mat3& cov, 
   }
 }
 
-PlaneMatch VoxelMap::match(const Vec3& p, const Mat3& cov) const {
+PlaneMatch VoxelMap::match(const Vec3& p, const Mat3& cov) const { return matchOne(p, cov); }
+
+PlaneMatch VoxelMap::matchOne(const Vec3& p, const Mat3& cov) const {
   PlaneMatch best;
   if (!p.allFinite() || !cov.allFinite()) return best;
   double best_prob = 0.0;
@@ -221,12 +241,13 @@ std::vector<PlaneMatch> VoxelMap::match(const std::vector<Vec3>& points, const s
   const int workers = static_cast<int>(std::min<std::size_t>(config_.num_threads, 1 + points.size() / 512));
   runParallel(workers, [&](int w) {
     const std::size_t begin = points.size() * w / workers, end = points.size() * (w + 1) / workers;
-    for (std::size_t i = begin; i < end; ++i) out[i] = match(points[i], covs[i]);
+    for (std::size_t i = begin; i < end; ++i) out[i] = matchOne(points[i], covs[i]);
   });
   return out;
 }
 
 std::size_t VoxelMap::numVoxels() const {
+  background_.wait();  // the job may be adding voxels
   std::size_t n = 0;
   for (const Shard& shard : shards_) n += shard.size();
   return n;
@@ -242,13 +263,13 @@ std::size_t VoxelMap::numStoredPoints() {
 }
 
 std::vector<Plane> VoxelMap::planes() const {
-  std::vector<const Voxel*> voxels;
-  for (const Shard& shard : shards_) {
-    for (const auto& [key, voxel] : shard) voxels.push_back(voxel.get());
-  }
-  std::sort(voxels.begin(), voxels.end(), [](const Voxel* a, const Voxel* b) { return a->key < b->key; });
+  std::vector<const std::pair<const VoxelKey, std::vector<Plane>>*> voxels;
+  voxels.reserve(published_.size());
+  for (const auto& entry : published_) voxels.push_back(&entry);
+  std::sort(voxels.begin(), voxels.end(), [](const auto* a, const auto* b) { return a->first < b->first; });
   std::vector<Plane> out;
-  for (const Voxel* v : voxels) out.insert(out.end(), v->published.begin(), v->published.end());
+  out.reserve(num_published_);
+  for (const auto* v : voxels) out.insert(out.end(), v->second.begin(), v->second.end());
   return out;
 }
 

@@ -2,17 +2,19 @@
 // The map of the LIKO module: a hash of root voxels, each an octree of PCA planes, matched
 // point by point for the point-to-plane residual of eq. 8 with its variance.
 //
-// Concurrency (paper Fig. 5 and Sec. III-C-1): the voxels live in a fixed number of shards
-// and each insertion worker owns the shards s ≡ w (mod threads), so a scan is inserted in
-// parallel by spatial division without a lock per voxel. Plane refits then run in one
-// background thread. Matching reads only the *published* planes, which change only inside
-// insert(), waitForBackgroundWork() and removeFarFrom(), all on the caller's thread: a
-// refit still running never shows a half-updated plane, and the same sequence of calls
-// gives the same matches whatever the thread count or timing.
-// With background_refit, the planes refitted after insert k are published by the next
-// insert (or by waitForBackgroundWork); without it, insert refits (in parallel) and
-// publishes before returning.
+// Concurrency (paper Fig. 5 and Sec. III-C-1): with background_refit, insert() only checks
+// its input and hands it to one background job, which adds the points to the voxels and
+// refits their planes; the caller goes on (the estimator preprocesses the next scan meanwhile).
+// The voxels live in a fixed number of shards and each worker of that job owns the shards
+// s ≡ w (mod threads), so a scan is inserted in parallel by spatial division without a lock
+// per voxel. Matching reads only the *published* planes, a separate index that changes only
+// inside insert(), waitForBackgroundWork() and removeFarFrom(), all on the caller's thread: a
+// job still running never shows a half-inserted voxel or a half-updated plane, and the same
+// sequence of calls gives the same matches whatever the thread count or timing.
+// The planes of insert k are published by the next insert (or by waitForBackgroundWork);
+// without background_refit, insert adds, refits (in parallel) and publishes before returning.
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <unordered_map>
 #include <vector>
@@ -39,8 +41,9 @@ class VoxelMap {
   VoxelMap(const VoxelMap&) = delete;
   VoxelMap& operator=(const VoxelMap&) = delete;
 
-  /// Inserts world points with their world covariances (see worldPointCovariance).
-  void insert(const std::vector<Vec3>& points_world, const std::vector<Mat3>& covs_world);
+  /// Inserts world points with their world covariances (see worldPointCovariance). Throws
+  /// std::invalid_argument (and changes nothing) on mismatched sizes or a non-finite value.
+  void insert(std::vector<Vec3> points_world, std::vector<Mat3> covs_world);
   /// Inserts points given in the LiDAR frame with the LiDAR pose, the covariances from the
   /// range-bearing model of config.noise (pose uncertainty not included).
   void insertScan(const std::vector<Vec3>& points_lidar, const Pose& T_world_lidar);
@@ -54,10 +57,12 @@ class VoxelMap {
   /// Waits for the refit in flight and publishes its planes.
   void waitForBackgroundWork();
   /// Drops the voxels whose centre is farther than `radius` from `position`; returns how many.
-  /// Skips the sweep over all voxels when none can be that far (see sweep_reach_).
+  /// The sweep over all voxels runs only once some voxel may be farther than
+  /// radius·(1 + config.eviction_slack) (see sweep_reach_); otherwise it returns 0 at once,
+  /// without waiting for the background job.
   std::size_t removeFarFrom(const Vec3& position, double radius);
 
-  std::size_t numVoxels() const;
+  std::size_t numVoxels() const;  ///< waits for the background job
   std::size_t numPlanes() const { return num_published_; }  ///< published
   std::size_t numStoredPoints();  ///< waits for the refit; for memory checks
   std::vector<Plane> planes() const;  ///< published, in a deterministic order (sorted by voxel key)
@@ -68,30 +73,39 @@ class VoxelMap {
     explicit Voxel(const VoxelKey& key, double size);
     VoxelKey key;
     VoxelOctree tree;
-    std::vector<Plane> published;  ///< read by match()
-    std::vector<Plane> pending;    ///< written by the refit, swapped in by publish()
+    std::vector<Plane> pending;    ///< written by the refit, moved to published_ by publish()
+    std::vector<Plane>* published = nullptr;  ///< its entry in published_ (node-stable), or null
     bool queued = false;           ///< already in dirty_ for this insert
   };
   using Shard = std::unordered_map<VoxelKey, std::unique_ptr<Voxel>, VoxelKeyHash>;
   static constexpr std::size_t kNumShards = 64;
 
   std::size_t shardOf(const VoxelKey& key) const;
-  const Voxel* find(const VoxelKey& key) const;
+  void addAndRefit();  ///< the job: input_ into the voxels, then their refits
   void refitBatch(std::size_t first_shard, std::size_t stride);
   void publish();
   void bestInVoxel(const VoxelKey& key, const Vec3& p, const Mat3& cov, PlaneMatch& best, double& best_prob) const;
+  PlaneMatch matchOne(const Vec3& point_world, const Mat3& cov_world) const;
 
   VoxelMapConfig config_;
-  std::size_t num_published_ = 0;  ///< Σ published.size(), kept by publish() and removeFarFrom()
+  double match_radius_factor2_;
+  /// The planes match() reads, per voxel: changed only on the caller's thread.
+  std::unordered_map<VoxelKey, std::vector<Plane>, VoxelKeyHash> published_;
+  std::size_t num_published_ = 0;  ///< Σ published_ sizes, kept by publish() and removeFarFrom()
   // A bound on the distance of every voxel centre from the position of the last full eviction
-  // sweep (grown by each insert): while the robot stays within radius − bound of it, no voxel
-  // can be out of reach and the sweep is skipped, with the same result.
+  // sweep (grown by each insert): while the robot stays within radius·(1 + eviction_slack) −
+  // bound of it, no voxel can be farther than radius·(1 + eviction_slack) and the sweep is
+  // skipped (with eviction_slack = 0, with the same result as a sweep).
   bool swept_ = false;
   Vec3 sweep_center_ = Vec3::Zero();
   double sweep_reach_ = 0.0;
-  std::vector<Shard> shards_;
-  std::vector<std::vector<Voxel*>> dirty_;  ///< per shard, voxels touched by the last insert
-  BackgroundWorker background_;
+  std::vector<Shard> shards_;                  ///< written by the job
+  std::vector<std::vector<Voxel*>> dirty_;     ///< per shard, voxels touched by the last insert
+  std::vector<Vec3> input_points_;             ///< the insert the job works on
+  std::vector<Mat3> input_covs_;
+  std::vector<VoxelKey> input_keys_;
+  std::vector<std::vector<std::uint32_t>> by_shard_;
+  mutable BackgroundWorker background_;        ///< waited for by const readers of the voxels
 };
 
 }  // namespace lviq

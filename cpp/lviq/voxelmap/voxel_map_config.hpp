@@ -16,6 +16,10 @@ struct VoxelMapConfig {
   bool background_refit = true;      ///< refit planes in a background thread (see VoxelMap::insert)
   double match_sigma_num = 3.0;      ///< accept |r| < k·σ_r
   double match_radius_factor = 3.0;  ///< accept points within k·radius of the plane centre, in the plane
+  /// removeFarFrom sweeps all voxels only once one may be farther than radius·(1 + this): with a
+  /// LiDAR range as long as the radius, an exact bound would sweep at every scan. FAST-LIO2
+  /// moves its local map likewise only when the robot nears the edge. 0: exact eviction.
+  double eviction_slack = 0.1;
   /// Throws std::invalid_argument naming the field when a value makes no sense.
   void validate() const;
 };
