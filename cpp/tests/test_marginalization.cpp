@@ -217,6 +217,29 @@ TEST(Marginalization, PriorFactorJacobiansMatchNumericDifferentiation) {
   testing::expectJacobiansMatchNumeric(factor, {moved, vec_moved}, {manifold.get(), nullptr}, 1e-6);
 }
 
+// A quadratic factor ½δᵀHδ + gᵀδ (a filter's update known by its information and shift): its
+// residual reproduces H and g, its minimum is at δ = −H⁺g, and a gradient along a direction
+// without information is dropped rather than turned into an infinite pull.
+TEST(Marginalization, QuadraticFactorHasItsMinimumAtMinusHInverseG) {
+  std::vector<double> x = {1.0, -2.0, 0.5};
+  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+  H.topLeftCorner<2, 2>() << 4.0, 1.0, 1.0, 3.0;  // rank 2: nothing on the third coordinate
+  const Eigen::Vector3d g(0.8, -0.3, 5.0);
+  auto q = quadraticFactor({{x.data(), 3, 0, 0, nullptr, {}}}, H, g, 1e-9);
+  ASSERT_EQ(q->J0.rows(), 2);
+  EXPECT_LT((q->J0.transpose() * q->J0 - H).norm(), 1e-12);
+  EXPECT_LT((q->J0.transpose() * q->r0 - Eigen::Vector3d(0.8, -0.3, 0.0)).norm(), 1e-12);
+  const MarginalizationFactor factor(q);
+  ceres::Problem problem(notOwning());
+  problem.AddResidualBlock(const_cast<MarginalizationFactor*>(&factor), nullptr, x.data());
+  ASSERT_TRUE(solve(problem).IsSolutionUsable());
+  Eigen::Vector3d expected(1.0, -2.0, 0.5);
+  expected.head<2>() -= H.topLeftCorner<2, 2>().inverse() * g.head<2>();
+  EXPECT_LT((Eigen::Map<const Eigen::Vector3d>(x.data()) - expected).norm(), 1e-9);
+  EXPECT_THROW(quadraticFactor({{x.data(), 3, 0, 0, nullptr, {}}}, H, Eigen::VectorXd::Zero(2), 1e-9),
+               std::invalid_argument);
+}
+
 // Tangent-space Gauss–Newton Hessian JᵀJ of a problem at its current values, columns in the
 // order of `blocks` (Ceres evaluates Jacobians on the manifolds' tangent spaces).
 Eigen::MatrixXd gaussNewtonHessian(ceres::Problem& problem, const std::vector<double*>& blocks) {

@@ -36,7 +36,7 @@ StateCovariance initialCovariance() {
 }
 
 struct SceneRun {
-  double max_p = 0, final_p = 0, max_r = 0, max_v = 0;
+  double max_p = 0, final_p = 0, max_r = 0, max_v = 0, rms_p = 0;
   int frames = 0, updates = 0;
   double mean_plane_distance = 0;  // of the window's features at the end
   double mean_landmark_error = 0;
@@ -49,7 +49,11 @@ struct SceneRun {
 
 // The estimator's role in the alternation: propagate the filter with the IMU, hand its state
 // to VIKO at every frame, adopt VIKO's result when it updated.
-SceneRun runScene(VikoConfig config, double duration, bool use_viko, bool with_lidar, double pixel_noise = 0.3) {
+// With fix_sigma > 0 the filter also takes a position fix (truth plus noise, like a LIKO update)
+// halfway between frames, and VIKO gets the IMU-only propagation of its last result as the
+// estimator gives it (ImuOnlyPrior).
+SceneRun runScene(VikoConfig config, double duration, bool use_viko, bool with_lidar, double pixel_noise = 0.3,
+                  double fix_sigma = 0.0) {
   StereoScene scene;
   scene.pixel_noise = pixel_noise;
   const ImuNoise noise = sceneNoise();
@@ -61,7 +65,11 @@ SceneRun runScene(VikoConfig config, double duration, bool use_viko, bool with_l
   x0.ba.setZero();
   x0.bg.setZero();
   filter.initialize(x0, initialCovariance(), scene.imu(0.0, noise, dt, rng));
+  ImuPropagator imu_only(noise, {0.1, false});
+  imu_only.initialize(x0, initialCovariance(), scene.imu(0.0, noise, dt, rng));
   viko.addImu(scene.imu(0.0, noise, dt, rng));
+  std::mt19937 fix_rng(5);  // its own: the images and the IMU are the same with and without fixes
+  std::normal_distribution<double> fix_noise(0.0, fix_sigma);
   std::vector<int> lengths;
   SceneRun out;
   const int n = static_cast<int>(duration * rate);
@@ -69,13 +77,25 @@ SceneRun runScene(VikoConfig config, double duration, bool use_viko, bool with_l
     const double t = k * dt;
     const ImuSample s = scene.imu(t, noise, dt, rng);
     filter.propagate(s);
+    imu_only.propagate(s);
     viko.addImu(s);
+    if (fix_sigma > 0.0 && k % 20 == 10) {  // a position fix: the Kalman update with H = [I 0 ...]
+      const StateCovariance& P = filter.covariance();
+      const Mat3 S = P.block<3, 3>(StateIndex::kP, StateIndex::kP) + fix_sigma * fix_sigma * Mat3::Identity();
+      const Eigen::Matrix<double, StateIndex::kDim, 3> K = P.middleCols<3>(StateIndex::kP) * S.inverse();
+      const Vec3 z = scene.traj.position(t) + Vec3(fix_noise(fix_rng), fix_noise(fix_rng), fix_noise(fix_rng));
+      const StateVector dx = K * (z - filter.state().p);
+      filter.setState(filter.state().boxplus(dx), P - K * P.middleRows<3>(StateIndex::kP));
+    }
     if (k % 20 != 0) continue;  // 10 Hz camera
     if (use_viko) {
       StereoFrameTracks tracks = scene.tracks(t, rng, &lengths);
       tracks.is_keyframe = (k / 20) % 2 == 0;
       if (with_lidar) viko.addLidarPointsWorld(t, scene.lidarPoints(4000, rng));
-      const VikoResult r = viko.processTracks(t, tracks, filter.state(), filter.covariance());
+      const ImuOnlyPrior carried{imu_only.state(), imu_only.covariance()};
+      const VikoResult r = viko.processTracks(t, tracks, filter.state(), filter.covariance(), cv::Mat(),
+                                              fix_sigma > 0.0 && viko.numFrames() > 0 ? &carried : nullptr);
+      if (r.in_window) imu_only.setState(r.state, r.covariance);
       if (r.updated) {
         const State truth = scene.trueState(t);
         Eigen::Matrix<double, 9, 1> e;
@@ -101,6 +121,7 @@ SceneRun runScene(VikoConfig config, double duration, bool use_viko, bool with_l
     const State& x = filter.state();
     out.final_p = (x.p - scene.traj.position(t)).norm();
     if (t > 0.5) out.max_p = std::max(out.max_p, out.final_p);
+    out.rms_p += out.final_p * out.final_p;
     out.max_r = std::max(out.max_r, so3::Log(x.R.transpose() * scene.traj.rotation(t)).norm());
     out.max_v = std::max(out.max_v, (x.v - scene.traj.velocity(t)).norm());
   }
@@ -114,6 +135,7 @@ SceneRun runScene(VikoConfig config, double duration, bool use_viko, bool with_l
     }
   }
   if (out.updates > 0) out.mean_nees /= out.updates;
+  if (out.frames > 0) out.rms_p = std::sqrt(out.rms_p / out.frames);
   if (m > 0) {
     out.mean_plane_distance /= m;
     out.mean_landmark_error /= m;
@@ -145,10 +167,33 @@ TEST(VikoModule, VioTracksThePoseWithinCentimetres) {
   EXPECT_EQ(vio.max_gravity_change, 0.0);  // uncorrelated with what VIKO estimates here
 }
 
+// The alternation of Fig. 7 with a position fix between frames (2 mm, standing in for LIKO):
+// the fixes enter the window once each, as what the filter learnt beyond the IMU. The track
+// follows the fixes (better than VIO alone) and the covariance handed back stays consistent:
+// counting the filter's prior again at every frame would shrink it frame after frame and
+// drive the NEES far above its 9 dof.
+TEST(VikoModule, FilterUpdatesBetweenFramesEnterTheWindowOnce) {
+  VikoConfig config;
+  const SceneRun vio = runScene(config, 4.0, true, false, 0.6);
+  const SceneRun fixed = runScene(config, 4.0, true, false, 0.6, 0.002);
+  std::cout << "VIO: position error RMS " << vio.rms_p << " m, max " << vio.max_p << " m, NEES " << vio.mean_nees
+            << "; with 2 mm fixes: RMS " << fixed.rms_p << " m, max " << fixed.max_p << " m, NEES "
+            << fixed.mean_nees << ", " << fixed.updates << "/" << fixed.frames << " updated\n";
+  for (const auto& f : fixed.failures) std::cout << "  not updated: " << f << "\n";
+  EXPECT_GE(fixed.updates, fixed.frames - 2);
+  EXPECT_LT(fixed.rms_p, 0.8 * vio.rms_p);
+  EXPECT_LT(fixed.max_p, 0.01);
+  EXPECT_LT(fixed.mean_nees, 18.0);
+  EXPECT_GT(fixed.mean_nees, 0.5);
+}
+
 // Pixel noise 0.8 px over 1 s: stereo and the short baseline leave the depths ~7 cm off their
 // planes. Eq. 15's NDT score only pulls a point inside its cell's basin (a few σ of the cell's
 // thickness) and at the paper's w_co = 0.05 the pull is weak against eq. 14 (σ 1.5 px): the
-// mechanism is checked at w_co = 1, the paper's weight only for doing no harm.
+// mechanism is checked at w_co = 1, the paper's weight only for doing no harm. (The window's
+// poses are held only by its first frame's prior here, so part of the pull moves poses: ~23 %
+// closer to the planes at w_co = 1, not the ~25 %+ of a window pinned to the prior at every
+// frame.)
 TEST(VikoModule, DepthConsistencyPullsFeatureDepthsOntoTheLidarPlanes) {
   VikoConfig config;
   const SceneRun without = runScene(config, 1.0, true, true, 0.8);
@@ -160,7 +205,7 @@ TEST(VikoModule, DepthConsistencyPullsFeatureDepthsOntoTheLidarPlanes) {
             << " m, with w_co = 0.05 " << paper.mean_plane_distance << " m, with w_co = 1 "
             << strong.mean_plane_distance << " m\n";
   EXPECT_EQ(strong.updates, without.updates);
-  EXPECT_LT(strong.mean_plane_distance, 0.75 * without.mean_plane_distance);
+  EXPECT_LT(strong.mean_plane_distance, 0.8 * without.mean_plane_distance);
   EXPECT_LE(paper.mean_plane_distance, without.mean_plane_distance);
   EXPECT_LT(strong.max_p, 0.02);
 }

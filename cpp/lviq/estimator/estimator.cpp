@@ -50,6 +50,7 @@ Estimator::Estimator(EstimatorConfig config, std::optional<RobotModel> robot, st
     : config_(checked(config)),
       robot_(std::move(robot)),
       propagator_(config_.imu_noise, config_.propagator),
+      imu_only_(config_.imu_noise, ImuPropagatorConfig{config_.propagator.max_dt, false}),
       static_init_(config_.static_init),
       preprocessor_(lidarConfig(config_)),
       map_(config_.map),
@@ -206,7 +207,10 @@ void Estimator::handleImu(const ImuSample& s) {
   }
   const PropagationStatus status = propagator_.propagate(s);
   if (status != PropagationStatus::kOk) ++counters_.imu_rejected;
-  if (viko_) viko_->addImu(s);
+  if (viko_) {
+    viko_->addImu(s);
+    imu_only_.propagate(s);
+  }
   addTiming("imu", msSince(start));
 }
 
@@ -233,7 +237,10 @@ void Estimator::initialize(const ImuSample& s) {
   }
   const StateCovariance P = sigma.cwiseProduct(sigma).asDiagonal();
   propagator_.initialize(x, P, s);
-  if (viko_) viko_->addImu(s);
+  if (viko_) {
+    viko_->addImu(s);
+    imu_only_.initialize(x, P, s);
+  }
   next_legs_update_ = s.t + config_.legs_update_period;
   Estimate e = makeEstimate("imu");
   e.health["event"] = std::string("initialized");

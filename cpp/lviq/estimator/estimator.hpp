@@ -13,9 +13,11 @@
 //     modes legs and viko (no LiDAR) a leg-only update runs every legs_update_period of joint
 //     data.
 //   * stereo (vio, viko, full*): the VIKO window (eq. 6) on the frame, started from the filter
-//     propagated to the frame time — every LIKO update since the last frame is in it, which is
-//     how LIKO's updates enter the window as its prior — and its result (the newest frame's
-//     state and marginal covariance) becomes the filter's (Fig. 7). The IMU history is carried
+//     propagated to the frame time, and its result (the newest frame's state and marginal
+//     covariance) becomes the filter's (Fig. 7). LIKO's updates enter the window as its prior:
+//     a second propagator carries each frame's result by the IMU alone, and the window takes
+//     as a factor only what the filter holds beyond it (ImuOnlyPrior), not again what the window
+//     already has. The IMU history is carried
 //     through the correction, so a scan spanning a frame still deskews with the IMU's motion.
 //     The window gets every IMU sample, the registered scans (full, full_no_legs: depth
 //     consistency) and, with viko_foot_factors, the joints. A frame VIKO cannot use (dark,
@@ -121,6 +123,8 @@ class Estimator {
   std::optional<RobotModel> robot_;
   std::unique_ptr<JointHistory> joints_history_;
   ImuPropagator propagator_;
+  /// VIKO's last result in the window carried by the IMU alone (no LIKO or leg updates).
+  ImuPropagator imu_only_;
   StaticInitializer static_init_;
   LidarPreprocessor preprocessor_;
   VoxelMap map_;

@@ -1,6 +1,7 @@
 // The Estimator's stereo step: VIKO on a frame, its result adopted by the filter (Fig. 7).
 // See estimator.hpp for the alternation as a whole.
 #include <chrono>
+#include <optional>
 
 #include "lviq/estimator/estimator.hpp"
 
@@ -19,13 +20,20 @@ void Estimator::handleStereo(const QueuedFrame& frame) {
   if (!imu_queue_.empty()) viko_->addImu(imu_queue_.front());
   const auto start = std::chrono::steady_clock::now();
   const TrackedFrame& tracked = frame.tracked.get();
-  const VikoResult r = viko_->processTracked(tracked, frame.left, propagator_.state(), propagator_.covariance());
+  // With a window running, the IMU-only propagator holds its newest frame's result carried here.
+  std::optional<ImuOnlyPrior> imu_only;
+  if (viko_->numFrames() > 0 && imu_only_.propagateTo(frame.t) == PropagationStatus::kOk) {
+    imu_only = ImuOnlyPrior{imu_only_.state(), imu_only_.covariance()};
+  }
+  const VikoResult r = viko_->processTracked(tracked, frame.left, propagator_.state(), propagator_.covariance(),
+                                             imu_only ? &*imu_only : nullptr);
   if (r.updated) {
     propagator_.setStateKeepingHistory(r.state, r.covariance);
     ++counters_.viko_updates;
   } else {
     ++counters_.viko_failures;
   }
+  if (r.in_window && imu_only_.propagateTo(frame.t) == PropagationStatus::kOk) imu_only_.setState(r.state, r.covariance);
   last_tracks_ = tracked.tracks;
   const VikoHealth& vh = r.health;
   addTiming("viko", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());

@@ -64,21 +64,28 @@ void factorize(MarginalizationPrior& prior, double threshold) {
 
 std::shared_ptr<MarginalizationPrior> gaussianPrior(std::vector<MarginalizationPrior::Block> blocks,
                                                     const Eigen::MatrixXd& information, double eigenvalue_threshold) {
+  return quadraticFactor(std::move(blocks), information, Eigen::VectorXd::Zero(information.rows()),
+                         eigenvalue_threshold);
+}
+
+std::shared_ptr<MarginalizationPrior> quadraticFactor(std::vector<MarginalizationPrior::Block> blocks,
+                                                      const Eigen::MatrixXd& information,
+                                                      const Eigen::VectorXd& gradient, double eigenvalue_threshold) {
   auto prior = std::make_shared<MarginalizationPrior>();
   int n = 0;
   for (auto& b : blocks) {
-    if (b.address == nullptr || b.ambient_size <= 0) throw std::invalid_argument("gaussianPrior: bad block");
+    if (b.address == nullptr || b.ambient_size <= 0) throw std::invalid_argument("quadraticFactor: bad block");
     b.tangent_size = b.manifold ? b.manifold->TangentSize() : b.ambient_size;
     b.tangent_offset = n;
     n += b.tangent_size;
     b.x0.assign(b.address, b.address + b.ambient_size);
   }
-  if (information.rows() != n || information.cols() != n) {
-    throw std::invalid_argument("gaussianPrior: information size does not match the blocks' tangent sizes");
+  if (information.rows() != n || information.cols() != n || gradient.size() != n) {
+    throw std::invalid_argument("quadraticFactor: information or gradient size does not match the blocks' tangent sizes");
   }
   prior->blocks = std::move(blocks);
   prior->H = 0.5 * (information + information.transpose());
-  prior->g = Eigen::VectorXd::Zero(n);
+  prior->g = gradient;
   factorize(*prior, eigenvalue_threshold);
   return prior;
 }

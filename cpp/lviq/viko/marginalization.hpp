@@ -43,6 +43,15 @@ struct MarginalizationPrior {
 std::shared_ptr<MarginalizationPrior> gaussianPrior(std::vector<MarginalizationPrior::Block> blocks,
                                                     const Eigen::MatrixXd& information,
                                                     double eigenvalue_threshold = 1e-12);
+/// The quadratic ½ δᵀ·information·δ + gradientᵀ·δ, δ = x ⊟ (the blocks' values now), as the
+/// residual r = r0 + J0 δ (J0ᵀJ0 = information, J0ᵀr0 = gradient): e.g. a measurement known
+/// only by the information it added to a filter and the shift it caused. Directions with an
+/// eigenvalue below the threshold carry nothing, and the gradient's part along them is dropped.
+/// Throws std::invalid_argument on sizes that do not match the blocks' tangent sizes.
+std::shared_ptr<MarginalizationPrior> quadraticFactor(std::vector<MarginalizationPrior::Block> blocks,
+                                                      const Eigen::MatrixXd& information,
+                                                      const Eigen::VectorXd& gradient,
+                                                      double eigenvalue_threshold);
 
 /// Collects the residual blocks to marginalise and produces the prior.
 class Marginalization {

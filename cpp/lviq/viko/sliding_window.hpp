@@ -87,6 +87,8 @@ class SlidingWindow {
   Frame& frameById(long id);
   int numFactors() const { return static_cast<int>(factors_.size()); }
   bool hasPrior() const { return prior_ != nullptr; }
+  /// The marginalisation prior (null before the first marginalisation).
+  const std::shared_ptr<const MarginalizationPrior>& marginalizationPrior() const { return prior_; }
   const SlidingWindowConfig& config() const { return config_; }
 
  private:

@@ -2,7 +2,7 @@
 
 #include <memory>
 
-#include "lviq/viko/switchable_cost.hpp"
+#include "lviq/viko/zero_evaluation.hpp"
 
 namespace lviq {
 namespace {

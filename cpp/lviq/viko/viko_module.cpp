@@ -11,7 +11,6 @@
 
 #include "lviq/viko/imu_factor.hpp"
 #include "lviq/viko/pose_manifold.hpp"
-#include "lviq/viko/switchable_cost.hpp"
 #include "lviq/viko/window_covariance.hpp"
 
 namespace lviq {
@@ -69,8 +68,7 @@ void VikoModule::reset() {
   features_.reset();
   keyframe_.clear();
   if (feet_) feet_->reset();
-  prior_active_.reset();
-  prior_factor_ = {};
+  filter_factors_.clear();
 }
 
 std::optional<Vec3> VikoModule::featurePoint(int64_t track) const {
@@ -163,8 +161,8 @@ TrackedFrame VikoModule::track(double t, const cv::Mat& left, const cv::Mat& rig
 }
 
 VikoResult VikoModule::processTracked(const TrackedFrame& frame, const cv::Mat& left, const State& prior,
-                                      const StateCovariance& P_prior) {
-  VikoResult r = processTracks(frame.t, frame.tracks, prior, P_prior, left);
+                                      const StateCovariance& P_prior, const ImuOnlyPrior* imu_only) {
+  VikoResult r = processTracks(frame.t, frame.tracks, prior, P_prior, left, imu_only);
   r.health.front_end_ms = frame.front_end_ms;
   r.health.mean_intensity = frame.mean_intensity;
   if (!r.updated && frame.mean_intensity < config_.dark_mean_intensity &&
@@ -176,19 +174,21 @@ VikoResult VikoModule::processTracked(const TrackedFrame& frame, const cv::Mat& 
 }
 
 VikoResult VikoModule::processFrame(double t, const cv::Mat& left, const cv::Mat& right, const State& prior,
-                                    const StateCovariance& P_prior) {
-  return processTracked(track(t, left, right, prior.T_imu_cam0.inverse() * prior.T_imu_cam1), left, prior, P_prior);
+                                    const StateCovariance& P_prior, const ImuOnlyPrior* imu_only) {
+  return processTracked(track(t, left, right, prior.T_imu_cam0.inverse() * prior.T_imu_cam1), left, prior, P_prior,
+                        imu_only);
 }
 
 VikoResult VikoModule::processTracks(double t, const StereoFrameTracks& tracks, const State& prior,
-                                     const StateCovariance& P_prior, const cv::Mat& image) {
-  VikoResult r = process(t, tracks, prior, P_prior, image);
+                                     const StateCovariance& P_prior, const cv::Mat& image,
+                                     const ImuOnlyPrior* imu_only) {
+  VikoResult r = process(t, tracks, prior, P_prior, image, imu_only);
   while (imu_.size() > 1 && imu_[1].t <= t) imu_.pop_front();  // keep the sample before t
   return r;
 }
 
 VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const State& prior,
-                               const StateCovariance& P_prior, const cv::Mat& image) {
+                               const StateCovariance& P_prior, const cv::Mat& image, const ImuOnlyPrior* imu_only) {
   VikoResult result;
   result.t = t;
   result.state = prior;
@@ -237,33 +237,26 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
     fc.max_reprojection_error = config_.max_reprojection_error;
     features_ = std::make_unique<FeatureManager>(fc, T_b_cl_.data(), T_b_cr_.data());
   }
-  // The extrinsics restart from the filter's each frame: the prior below is centred there.
-  storePose(prior.T_imu_cam0.t, prior.T_imu_cam0.R, T_b_cl_.data());
-  storePose(prior.T_imu_cam1.t, prior.T_imu_cam1.R, T_b_cr_.data());
+  // Held extrinsics follow the filter's; estimated ones are the window's own after its first
+  // frame (the filter only holds the window's last result of them).
+  if (window_->numFrames() == 0 || !extrinsics_free_) {
+    storePose(prior.T_imu_cam0.t, prior.T_imu_cam0.R, T_b_cl_.data());
+    storePose(prior.T_imu_cam1.t, prior.T_imu_cam1.R, T_b_cr_.data());
+  }
   Vec9 sb0;
   sb0 << prior.v, prior.ba, prior.bg;
   const long frame = window_->addFrame(t, prior.p, prior.R, sb0, imu);
-  keyframe_.push_back(window_->numFrames() == 1 || tracks.is_keyframe);
   auto& newest = window_->frameById(frame);
 
-  // The filter prior on the newest frame, replacing the previous frame's (Fig. 7).
   const std::vector<int> idx = windowStateIndices(extrinsics_free_);
   Eigen::MatrixXd P_u = selectBlock(P_prior, idx, idx);
   P_u.diagonal().array() += config_.prior_variance_floor;
-  const Eigen::LLT<Eigen::MatrixXd> llt(P_u);
-  if (llt.info() != Eigen::Success) return fail(result, "the prior covariance is not positive definite");
-  auto manifold = std::make_shared<PoseManifold>();
-  std::vector<MarginalizationPrior::Block> blocks = {{newest.pose.data(), 7, 0, 0, manifold, {}},
-                                                     {newest.speed_bias.data(), 9, 0, 0, nullptr, {}}};
-  if (extrinsics_free_) {
-    blocks.push_back({T_b_cl_.data(), 7, 0, 0, manifold, {}});
-    blocks.push_back({T_b_cr_.data(), 7, 0, 0, manifold, {}});
-  }
-  const auto gp = gaussianPrior(blocks, llt.solve(Eigen::MatrixXd::Identity(idx.size(), idx.size())));
-  if (prior_active_) *prior_active_ = false;
-  prior_active_ = std::make_shared<bool>(true);
-  prior_factor_ = {std::make_shared<MarginalizationFactor>(gp), nullptr, gp->addresses()};
-  window_->addFactor(std::make_shared<SwitchableCost>(prior_factor_.cost, prior_active_), nullptr, prior_factor_.blocks);
+  std::string error;
+  const bool filter_factor = addFilterFactor(newest, prior, P_u, imu_only, &error);
+  if (!error.empty()) return fail(result, error);
+  // A frame holding filter updates is never dropped (that would discard them): it is
+  // marginalised like a keyframe.
+  keyframe_.push_back(window_->numFrames() == 1 || tracks.is_keyframe || filter_factor);
 
   const FeatureFrameStats stats = features_->addFrame(*window_, frame, tracks);
   h.new_features = stats.new_features;
@@ -271,6 +264,7 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
   h.window_frames = window_->numFrames();
   if (window_->numFrames() == 1) {
     result.failure = "first frame of the window: nothing to estimate yet";
+    result.in_window = true;
     return result;
   }
   if (feet_) {
@@ -326,7 +320,8 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
 
   const auto tc = Clock::now();
   Eigen::MatrixXd C;
-  const WindowFactors factors{window_.get(), features_.get(), feet_.get(), &prior_factor_, T_b_cl_.data(), T_b_cr_.data()};
+  const WindowFactors factors{window_.get(), features_.get(), feet_.get(), &filter_factors_, T_b_cl_.data(),
+                              T_b_cr_.data()};
   if (!newestFrameCovariance(factors, extrinsics_free_, &C)) return fail(result, "the window's information matrix is singular");
   h.covariance_ms = msSince(tc);
 
@@ -342,6 +337,7 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
   }
   result.covariance = conditionedCovariance(P_prior, idx, P_u, C);
   result.updated = true;
+  result.in_window = true;
 
   // Slide: keep keyframes, drop a non-keyframe second-newest frame.
   if (window_->numFrames() >= config_.window_size) {
@@ -355,8 +351,78 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
       if (feet_) feet_->afterDropSecondNewest(*window_, gone);
       keyframe_.erase(keyframe_.end() - 2);
     }
+    pruneFilterFactors();
   }
   return result;
+}
+
+bool VikoModule::addFilterFactor(SlidingWindow::Frame& frame, const State& prior, const Eigen::MatrixXd& P_u,
+                                 const ImuOnlyPrior* imu_only, std::string* error) {
+  const int n = static_cast<int>(P_u.rows());
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
+  const Eigen::LLT<Eigen::MatrixXd> llt(P_u);
+  if (llt.info() != Eigen::Success) {
+    *error = "the prior covariance is not positive definite";
+    return false;
+  }
+  const Eigen::MatrixXd Y_f = llt.solve(I);
+  auto manifold = std::make_shared<PoseManifold>();
+  std::vector<MarginalizationPrior::Block> blocks = {{frame.pose.data(), 7, 0, 0, manifold, {}},
+                                                     {frame.speed_bias.data(), 9, 0, 0, nullptr, {}}};
+  if (extrinsics_free_) {
+    blocks.push_back({T_b_cl_.data(), 7, 0, 0, manifold, {}});
+    blocks.push_back({T_b_cr_.data(), 7, 0, 0, manifold, {}});
+  }
+  std::shared_ptr<MarginalizationPrior> q;
+  if (window_->numFrames() == 1) {
+    q = gaussianPrior(blocks, Y_f);  // the window starts from the filter (Fig. 7)
+  } else {
+    if (!imu_only) return false;
+    // The window's belief about this frame before the factor is about N(x_0, P_0), the IMU
+    // carrying the previous frame's result; the filter's is N(x_f, P_f). The factor that turns
+    // the one into the other, on δ = x ⊟ x_0 (first order): information Λ = Y_f − Y_0 and
+    // minimum z with Λz = Y_f (x_f ⊟ x_0); at the blocks' values x_lin its gradient is
+    // g = Λ (x_lin ⊟ x_0) − Y_f (x_f ⊟ x_0).
+    const std::vector<int> idx = windowStateIndices(extrinsics_free_);
+    Eigen::MatrixXd P_0 = selectBlock(imu_only->covariance, idx, idx);
+    P_0.diagonal().array() += config_.prior_variance_floor;
+    const Eigen::LLT<Eigen::MatrixXd> llt0(P_0);
+    if (llt0.info() != Eigen::Success) {
+      *error = "the IMU-only prior covariance is not positive definite";
+      return false;
+    }
+    const Eigen::MatrixXd Lambda = Y_f - llt0.solve(I);
+    State x_lin = prior;
+    x_lin.T_imu_cam0 = readPose(T_b_cl_.data());
+    x_lin.T_imu_cam1 = readPose(T_b_cr_.data());
+    const StateVector d_f = prior.boxminus(imu_only->state), d_lin = x_lin.boxminus(imu_only->state);
+    Eigen::VectorXd df(n), dl(n);
+    for (int i = 0; i < n; ++i) {
+      df[i] = d_f[idx[i]];
+      dl[i] = d_lin[idx[i]];
+    }
+    const Eigen::VectorXd g = Lambda * dl - Y_f * df;
+    // What the filter's cancellation leaves below this is rounding, not information.
+    const double threshold = 1e-9 * Y_f.diagonal().maxCoeff();
+    if (!(Lambda.diagonal().maxCoeff() > threshold)) return false;  // no update since
+    q = quadraticFactor(blocks, Lambda, g, threshold);
+    if (q->J0.rows() == 0) return false;
+  }
+  auto cost = std::make_shared<MarginalizationFactor>(q);
+  window_->addFactor(cost, nullptr, q->addresses());
+  filter_factors_.push_back({cost, nullptr, q->addresses()});
+  return true;
+}
+
+void VikoModule::pruneFilterFactors() {
+  // Run right after the slide, before any new frame can reuse a freed frame's address.
+  std::vector<const double*> kept;
+  for (int k = 0; k < window_->numFrames(); ++k) kept.push_back(window_->frame(k).pose.data());
+  filter_factors_.erase(std::remove_if(filter_factors_.begin(), filter_factors_.end(),
+                                       [&](const WindowFactor& w) {
+                                         return std::find(kept.begin(), kept.end(), w.blocks.front()) == kept.end();
+                                       }),
+                        filter_factors_.end());
 }
 
 int VikoModule::addDepthFactors(const StereoFrameTracks& tracks, const cv::Mat& image, const State& prior,

@@ -114,9 +114,20 @@ struct TrackedFrame {
   double front_end_ms = 0.0;
 };
 
+/// The filter's state at a frame as the IMU alone carries it from the result of the previous
+/// frame in the window, without the filter's measurement updates (LIKO, legs) since. With it,
+/// the filter enters the window as only what those updates added (Fig. 7): the window already
+/// holds everything else the filter knows, and counting it again at every frame would make
+/// the window, and the filter after it, trust itself more with each frame.
+struct ImuOnlyPrior {
+  State state;
+  StateCovariance covariance = StateCovariance::Zero();
+};
+
 struct VikoResult {
   double t = 0.0;
   bool updated = false;
+  bool in_window = false;        ///< the frame stays in the window (updated, or its first frame)
   std::string failure;           ///< why not updated (empty when updated)
   State state;                   ///< the prior when not updated
   StateCovariance covariance = StateCovariance::Zero();
@@ -136,21 +147,26 @@ class VikoModule {
   /// A registered LiDAR scan in the world frame (from LIKO), for depth consistency.
   void addLidarPointsWorld(double t, const std::vector<Vec3>& points_world);
 
-  /// Tracks the stereo pair and runs the window; prior and P_prior are the filter's at t.
+  /// Tracks the stereo pair and runs the window; prior and P_prior are the filter's at t. The
+  /// prior is the window's Gaussian prior on its first frame; on later frames it is the initial
+  /// guess, and what the filter learnt since the previous frame enters as a factor when
+  /// `imu_only` says what the filter would hold without its updates (null: it learnt nothing,
+  /// as when the filter only propagates VIKO's results).
   VikoResult processFrame(double t, const cv::Mat& left, const cv::Mat& right, const State& prior,
-                          const StateCovariance& P_prior);
+                          const StateCovariance& P_prior, const ImuOnlyPrior* imu_only = nullptr);
   /// processFrame in two steps. track() touches only the feature tracker (created on the first
   /// call with the rig's T_left_right): it may run on another thread, one call at a time and in
   /// frame order, while processTracked() handles an earlier frame. `left` is the frame's left
   /// image (SEEDS superpixels of depth consistency).
   TrackedFrame track(double t, const cv::Mat& left, const cv::Mat& right, const Pose& T_left_right);
   VikoResult processTracked(const TrackedFrame& frame, const cv::Mat& left, const State& prior,
-                            const StateCovariance& P_prior);
+                            const StateCovariance& P_prior, const ImuOnlyPrior* imu_only = nullptr);
   /// The back end alone on given tracks (tests, replays). `image` (optional, CV_8UC1) is used
   /// for the SEEDS superpixels of depth consistency; without it the superpixels are a regular
   /// grid of blocks of the same count.
   VikoResult processTracks(double t, const StereoFrameTracks& tracks, const State& prior,
-                           const StateCovariance& P_prior, const cv::Mat& image = cv::Mat());
+                           const StateCovariance& P_prior, const cv::Mat& image = cv::Mat(),
+                           const ImuOnlyPrior* imu_only = nullptr);
 
   /// Drops the window (the next frame starts a new one).
   void reset();
@@ -161,7 +177,14 @@ class VikoModule {
 
  private:
   VikoResult process(double t, const StereoFrameTracks& tracks, const State& prior, const StateCovariance& P_prior,
-                     const cv::Mat& image);
+                     const cv::Mat& image, const ImuOnlyPrior* imu_only);
+  /// The filter on the newest frame (`frame`, just added at the prior): its full prior on a
+  /// window's first frame, afterwards the factor of its updates since the previous frame.
+  /// Returns whether a factor was added; false with *error set when the covariance is unusable.
+  bool addFilterFactor(SlidingWindow::Frame& frame, const State& prior, const Eigen::MatrixXd& P_u,
+                       const ImuOnlyPrior* imu_only, std::string* error);
+  /// Forgets the filter factors the window no longer holds (after it slid).
+  void pruneFilterFactors();
   VikoResult fail(VikoResult result, const std::string& why);
   bool imuAt(double t, ImuSample* out) const;
   /// The body-frame velocity over (from.t, t_end]: the frame's estimate carried on by the IMU.
@@ -185,9 +208,8 @@ class VikoModule {
   std::array<double, 7> T_b_cl_{}, T_b_cr_{};
   bool extrinsics_free_ = false;
   std::vector<bool> keyframe_;  ///< per window frame, parallel to the window
-  /// The filter prior on the newest frame: its factor and a switch to retire it.
-  std::shared_ptr<bool> prior_active_;
-  WindowFactor prior_factor_;
+  /// The filter's factors on the window's frames (for the covariance; the window owns them too).
+  std::vector<WindowFactor> filter_factors_;
 };
 
 }  // namespace lviq

@@ -82,7 +82,14 @@ bool newestFrameCovariance(const WindowFactors& f, bool with_extrinsics, Eigen::
     columns.push_back(f.T_b_cl);
     columns.push_back(f.T_b_cr);
   }
-  problem.AddResidualBlock(f.filter_prior->cost.get(), nullptr, f.filter_prior->blocks);
+  std::unique_ptr<MarginalizationFactor> marginalization;
+  if (const auto& prior = f.window->marginalizationPrior()) {
+    marginalization = std::make_unique<MarginalizationFactor>(prior);
+    problem.AddResidualBlock(marginalization.get(), nullptr, prior->addresses());
+  }
+  if (f.filter_factors) {
+    for (const WindowFactor& w : *f.filter_factors) problem.AddResidualBlock(w.cost.get(), w.loss.get(), w.blocks);
+  }
   for (const WindowFactor& w : f.features->factors()) problem.AddResidualBlock(w.cost.get(), w.loss.get(), w.blocks);
   if (f.feet) {
     for (const WindowFactor& w : f.feet->factors()) problem.AddResidualBlock(w.cost.get(), w.loss.get(), w.blocks);

@@ -12,14 +12,13 @@
 
 namespace lviq {
 
-/// The factors of a window whose covariance is wanted. The window's own marginalisation prior
-/// is not among them (SlidingWindow keeps it private): leaving it out can only make the
-/// covariance larger, i.e. conservative.
+/// The factors of a window whose covariance is wanted: the window's own (IMU, marginalisation
+/// prior), its features' and feet's, and the filter's priors on its frames.
 struct WindowFactors {
   const SlidingWindow* window = nullptr;
   const FeatureManager* features = nullptr;
   const FootFactorManager* feet = nullptr;  ///< may be null (no legs)
-  const WindowFactor* filter_prior = nullptr;
+  const std::vector<WindowFactor>* filter_factors = nullptr;
   double* T_b_cl = nullptr;  ///< the extrinsics blocks (7 each)
   double* T_b_cr = nullptr;
 };

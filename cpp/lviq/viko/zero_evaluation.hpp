@@ -1,12 +1,10 @@
 #pragma once
-// Costs that give nothing: zeroEvaluation() fills a cost's residuals and Jacobians with zeros
-// (a factor with no say at this state), and SwitchableCost uses it to switch a factor off
-// without removing it from the window: the filter prior of a frame that is no longer the
-// newest (viko_module.hpp).
+// A cost that gives nothing: zeroEvaluation() fills a cost's residuals and Jacobians with
+// zeros, for a factor with no say at this state (a point behind the camera).
 #include <ceres/ceres.h>
 
 #include <algorithm>
-#include <memory>
+#include <vector>
 
 namespace lviq {
 
@@ -22,21 +20,5 @@ inline bool zeroEvaluation(const ceres::CostFunction& cost, double* residuals, d
   }
   return true;
 }
-
-class SwitchableCost final : public ceres::CostFunction {
- public:
-  SwitchableCost(std::shared_ptr<ceres::CostFunction> inner, std::shared_ptr<bool> active)
-      : inner_(std::move(inner)), active_(std::move(active)) {
-    set_num_residuals(inner_->num_residuals());
-    *mutable_parameter_block_sizes() = inner_->parameter_block_sizes();
-  }
-  bool Evaluate(double const* const* x, double* r, double** J) const override {
-    return *active_ ? inner_->Evaluate(x, r, J) : zeroEvaluation(*this, r, J);
-  }
-
- private:
-  std::shared_ptr<ceres::CostFunction> inner_;
-  std::shared_ptr<bool> active_;
-};
 
 }  // namespace lviq
