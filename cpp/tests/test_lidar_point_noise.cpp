@@ -47,6 +47,11 @@ TEST(LidarPointNoise, WorldCovarianceMatchesMonteCarloOfPoseAndPointNoise) {
   EXPECT_LT((mc - predicted).norm() / predicted.norm(), 0.05) << "predicted\n" << predicted << "\nMC\n" << mc;
   // Without pose noise it is the rotated sensor covariance.
   EXPECT_TRUE(worldPointCovariance(R, p, cov_p).isApprox(R * cov_p * R.transpose()));
+  // Its pose part alone, as the LIKO update takes it apart.
+  const Mat3 pose_part = poseUncertaintyCovariance(R, p, cov_rot, cov_pos);
+  EXPECT_LT((R * cov_p * R.transpose() + pose_part - predicted).norm(), 1e-12 * predicted.norm());
+  EXPECT_GT(pose_part.trace(), cov_pos.trace());
+  EXPECT_EQ(poseUncertaintyCovariance(R, p, Mat3::Zero(), Mat3::Zero()), Mat3::Zero());
 }
 
 }  // namespace

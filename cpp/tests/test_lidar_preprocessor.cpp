@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <map>
 #include <random>
 
 #include "lviq/lidar/preprocessor.hpp"
@@ -92,6 +93,31 @@ TEST(LidarPreprocessor, DownsamplingKeepsOneMeasuredPointPerVoxelWhateverTheOrde
       }
     }
   }
+}
+
+TEST(LidarPreprocessor, DownsampleIndicesEqualAReferenceWithTiesToTheLowestIndex) {
+  // Against a plain ordered-map reference: negative coordinates, exact duplicates (a tie:
+  // the lower index stays) and many points per voxel.
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<double> u(-7.0, 7.0);
+  std::vector<Vec3> points;
+  for (int i = 0; i < 5000; ++i) points.push_back(Vec3(u(rng), u(rng), 0.3 * u(rng)));
+  for (int i = 0; i < 500; ++i) points.push_back(points[static_cast<std::size_t>(i) * 7]);
+  const double size = 0.5;
+  std::map<VoxelKey, std::size_t> best;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const VoxelKey k = VoxelKey::of(points[i], size);
+    const auto it = best.find(k);
+    if (it == best.end() || (points[i] - k.center(size)).squaredNorm() < (points[it->second] - k.center(size)).squaredNorm()) {
+      best[k] = i;
+    }
+  }
+  std::vector<std::size_t> expected;
+  for (const auto& [k, i] : best) expected.push_back(i);
+  std::sort(expected.begin(), expected.end());
+  EXPECT_EQ(voxelDownsampleIndices(points, size), expected);
+  EXPECT_EQ(voxelDownsampleIndices(points, 0.0).size(), points.size());
+  EXPECT_TRUE(voxelDownsampleIndices({}, size).empty());
 }
 
 TEST(LidarPreprocessor, DeskewsIntoTheImuFrame) {

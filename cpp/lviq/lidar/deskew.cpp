@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace lviq {
 namespace {
@@ -39,19 +40,20 @@ double scanEndTime(const PointCloud& cloud) {
   return cloud.stamp + *std::max_element(cloud.time.begin(), cloud.time.end());
 }
 
-DeskewResult deskewToScanEnd(const PointCloud& cloud, const PoseTimeline& poses,
-                             const Pose& T_imu_lidar, double scan_end, DeskewFrame frame) {
+DeskewResult deskewToScanEnd(PointCloud cloud, const PoseTimeline& poses, const Pose& T_imu_lidar,
+                             double scan_end, DeskewFrame frame) {
   cloud.checkConsistent();
   DeskewResult result;
-  result.cloud = cloud;
+  result.cloud = std::move(cloud);  // the points are moved in place
+  PointCloud& out = result.cloud;
   const Pose T_end_world = poses.at(scan_end).inverse();
   const Pose T_lidar_imu = T_imu_lidar.inverse();
   // Points of one scan usually share few distinct times (a firing column): reuse the last pose.
   double last_time = 0.0;
   Pose T_end_lidar_at_tp;
   bool have_last = false;
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    const double tp = cloud.pointTime(i);
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    const double tp = out.pointTime(i);
     if (!have_last || tp != last_time) {
       const Pose T_world_body = poses.at(tp);
       // T_end_body(tp) · T_imu_lidar: the LiDAR at t_p seen from the body at the scan end.
@@ -61,9 +63,9 @@ DeskewResult deskewToScanEnd(const PointCloud& cloud, const PoseTimeline& poses,
       have_last = true;
     }
     if (!poses.covers(tp)) ++result.extrapolated;
-    Vec3 q = T_end_lidar_at_tp * cloud.points[i];
+    Vec3 q = T_end_lidar_at_tp * out.points[i];
     if (frame == DeskewFrame::kLidar) q = T_lidar_imu * q;
-    result.cloud.points[i] = q;
+    out.points[i] = q;
   }
   return result;
 }

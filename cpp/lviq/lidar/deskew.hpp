@@ -48,9 +48,9 @@ struct DeskewResult {
 /// Deskews every point of `cloud` (LiDAR frame) to `scan_end` (on the pose clock).
 /// The output keeps the stamp, time offsets and intensities of the input (a later step may
 /// still read them); its points are in the body or LiDAR frame at `scan_end`.
-DeskewResult deskewToScanEnd(const PointCloud& cloud, const PoseTimeline& poses,
-                             const Pose& T_imu_lidar, double scan_end,
-                             DeskewFrame frame = DeskewFrame::kImu);
+/// The cloud is taken by value: pass an rvalue to have its points transformed in place.
+DeskewResult deskewToScanEnd(PointCloud cloud, const PoseTimeline& poses, const Pose& T_imu_lidar,
+                             double scan_end, DeskewFrame frame = DeskewFrame::kImu);
 
 /// The latest point time of a cloud (its stamp when it has no time offsets).
 double scanEndTime(const PointCloud& cloud);

@@ -13,9 +13,17 @@ Mat3 rangeBearingCovariance(const Vec3& p_sensor, const LidarNoise& noise) {
 
 Mat3 worldPointCovariance(const Mat3& R, const Vec3& p, const Mat3& cov_p, const Mat3& cov_rot,
                           const Mat3& cov_pos) {
+  Mat3 cov = poseUncertaintyCovariance(R, p, cov_rot, cov_pos);
+  cov.noalias() += R * cov_p * R.transpose();
+  return cov;
+}
+
+Mat3 poseUncertaintyCovariance(const Mat3& R, const Vec3& p, const Mat3& cov_rot, const Mat3& cov_pos) {
   // d(R·Exp(δθ)·p)/dδθ = −R [p]×.
   const Mat3 J_rot = R * so3::hat(p);
-  return R * cov_p * R.transpose() + J_rot * cov_rot * J_rot.transpose() + cov_pos;
+  Mat3 cov = cov_pos;
+  cov.noalias() += J_rot * cov_rot * J_rot.transpose();
+  return cov;
 }
 
 }  // namespace lviq

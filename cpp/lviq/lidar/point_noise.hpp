@@ -20,4 +20,8 @@ Mat3 rangeBearingCovariance(const Vec3& p_sensor, const LidarNoise& noise);
 Mat3 worldPointCovariance(const Mat3& R, const Vec3& p, const Mat3& cov_p, const Mat3& cov_rot = Mat3::Zero(),
                           const Mat3& cov_pos = Mat3::Zero());
 
+/// The pose part of that covariance alone, R [p]× Σ_θ [p]×ᵀ Rᵀ + Σ_t (for a caller that needs
+/// the point's own part and the pose's apart).
+Mat3 poseUncertaintyCovariance(const Mat3& R, const Vec3& p, const Mat3& cov_rot, const Mat3& cov_pos);
+
 }  // namespace lviq

@@ -1,9 +1,10 @@
 #include "lviq/lidar/preprocessor.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
-#include <unordered_map>
+#include <utility>
 
 #include "lviq/voxelmap/voxel_key.hpp"
 
@@ -34,22 +35,48 @@ std::vector<std::size_t> voxelDownsampleIndices(const std::vector<Vec3>& points,
     for (std::size_t i = 0; i < points.size(); ++i) kept[i] = i;
     return kept;
   }
-  struct Best {
-    std::size_t index;
-    double dist2;
+  // An open-addressing table (linear probing, at most half full, grown as voxels appear) of
+  // voxel -> the best point so far: a few allocations per scan instead of a node per voxel,
+  // and a table sized by the voxels (a scan has several points per voxel) stays in cache.
+  constexpr std::uint32_t kEmpty = std::numeric_limits<std::uint32_t>::max();
+  if (points.size() >= kEmpty) throw std::invalid_argument("voxelDownsampleIndices: too many points");
+  struct Slot {
+    VoxelKey key;
+    std::uint32_t index = kEmpty;
+    double dist2 = 0.0;
   };
-  std::unordered_map<VoxelKey, Best, VoxelKeyHash> best;
-  best.reserve(points.size());
+  std::vector<Slot> table(1024);
+  std::size_t used = 0;
+  const auto slotOf = [](std::vector<Slot>& t, const VoxelKey& key) -> Slot& {
+    const std::size_t mask = t.size() - 1;
+    std::size_t h = VoxelKeyHash{}(key) & mask;
+    while (t[h].index != kEmpty && t[h].key != key) h = (h + 1) & mask;
+    return t[h];
+  };
   for (std::size_t i = 0; i < points.size(); ++i) {
     const VoxelKey key = VoxelKey::of(points[i], voxel_size);
     const double d2 = (points[i] - key.center(voxel_size)).squaredNorm();
-    auto [it, inserted] = best.try_emplace(key, Best{i, d2});
-    // Strictly nearer wins, so ties keep the lower index whatever the hash order.
-    if (!inserted && d2 < it->second.dist2) it->second = Best{i, d2};
+    Slot& slot = slotOf(table, key);
+    if (slot.index == kEmpty) {
+      slot = {key, static_cast<std::uint32_t>(i), d2};
+      if (2 * ++used > table.size()) {
+        std::vector<Slot> bigger(2 * table.size());
+        for (const Slot& s : table) {
+          if (s.index != kEmpty) slotOf(bigger, s.key) = s;
+        }
+        table.swap(bigger);
+      }
+    } else if (d2 < slot.dist2) {
+      // Strictly nearer wins, so ties keep the lower index whatever the table order.
+      slot.index = static_cast<std::uint32_t>(i);
+      slot.dist2 = d2;
+    }
   }
   std::vector<char> keep(points.size(), 0);
-  for (const auto& [key, b] : best) keep[b.index] = 1;
-  kept.reserve(best.size());
+  for (const Slot& slot : table) {
+    if (slot.index != kEmpty) keep[slot.index] = 1;
+  }
+  kept.reserve(used);
   for (std::size_t i = 0; i < points.size(); ++i) {
     if (keep[i]) kept.push_back(i);
   }
@@ -70,6 +97,9 @@ PreprocessResult LidarPreprocessor::process(const PointCloud& raw, const PoseTim
   // 1. Stride, finiteness and range, in the LiDAR frame where range has its meaning.
   PointCloud kept;
   kept.stamp = raw.stamp;
+  kept.points.reserve(raw.size());
+  if (!raw.time.empty()) kept.time.reserve(raw.size());
+  if (!raw.intensity.empty()) kept.intensity.reserve(raw.size());
   const double blind2 = config_.blind * config_.blind;
   const double max2 = config_.max_range * config_.max_range;
   for (std::size_t i = 0; i < raw.size(); ++i) {
@@ -97,7 +127,7 @@ PreprocessResult LidarPreprocessor::process(const PointCloud& raw, const PoseTim
   result.scan_end = scan_end.value_or(scanEndTime(kept.empty() ? raw : kept));
   if (poses != nullptr) {
     DeskewResult deskewed =
-        deskewToScanEnd(kept, *poses, config_.T_imu_lidar, result.scan_end, config_.output_frame);
+        deskewToScanEnd(std::move(kept), *poses, config_.T_imu_lidar, result.scan_end, config_.output_frame);
     kept = std::move(deskewed.cloud);
     stats.deskewed = true;
     stats.extrapolated = deskewed.extrapolated;
@@ -110,6 +140,8 @@ PreprocessResult LidarPreprocessor::process(const PointCloud& raw, const PoseTim
   PointCloud& out = result.cloud;
   out.stamp = kept.stamp;
   out.points.reserve(idx.size());
+  if (!kept.time.empty()) out.time.reserve(idx.size());
+  if (!kept.intensity.empty()) out.intensity.reserve(idx.size());
   for (std::size_t i : idx) {
     out.points.push_back(kept.points[i]);
     if (!kept.time.empty()) out.time.push_back(kept.time[i]);
