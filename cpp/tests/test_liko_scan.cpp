@@ -68,6 +68,36 @@ TEST(LikoScan, PullsAPerturbedPriorToTheTruthInABoxRoom) {
   EXPECT_LT(trace, 0.01 * 3 * 0.1 * 0.1);
 }
 
+TEST(LikoScan, APointBudgetUsesThatManyPointsSpreadOverTheScanAndStillConverges) {
+  ScanCase c(boxRoom(Vec3(-5, -4, -1.2), Vec3(7, 5, 2.5)));
+  State prior;
+  prior.R = c.truth.R * so3::Exp(Vec3(0.01, -0.015, 0.03));
+  prior.p = c.truth.t + Vec3(0.08, -0.06, 0.04);
+  LikoConfig cfg;
+  cfg.max_points = 0;
+  const LikoResult all = Liko(cfg).update(prior, ScanCase::prior(0.1, 0.05), c.points_imu, &c.map, {});
+  cfg.max_points = static_cast<int>(c.points_imu.size() / 5);
+  const LikoResult few = Liko(cfg).update(prior, ScanCase::prior(0.1, 0.05), c.points_imu, &c.map, {});
+  EXPECT_EQ(all.update_points, all.scan_points);
+  EXPECT_EQ(few.scan_points, all.scan_points);
+  EXPECT_EQ(few.update_points, cfg.max_points);
+  EXPECT_LE(few.matched_points, cfg.max_points);
+  EXPECT_GT(few.matched_points, 0.8 * cfg.max_points);
+  EXPECT_TRUE(few.converged);
+  EXPECT_LT((few.state.p - c.truth.t).norm(), 0.005);
+  EXPECT_LT(so3::Log(c.truth.R.transpose() * few.state.R).norm(), 0.002);
+  // A fifth of the points: about five times less position information, not a different one.
+  const double ratio = all.position_information.sum() / few.position_information.sum();
+  EXPECT_GT(ratio, 3.5);
+  EXPECT_LT(ratio, 7.0);
+  // A budget above the scan size changes nothing.
+  cfg.max_points = static_cast<int>(c.points_imu.size() + 1);
+  const LikoResult same = Liko(cfg).update(prior, ScanCase::prior(0.1, 0.05), c.points_imu, &c.map, {});
+  EXPECT_EQ(same.state.p, all.state.p);
+  cfg.max_points = -1;
+  EXPECT_THROW(Liko{cfg}, std::invalid_argument);
+}
+
 TEST(LikoScan, ACorridorIsDegenerateAlongItsAxis) {
   ScanCase c(corridor());
   State prior;

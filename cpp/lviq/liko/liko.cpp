@@ -1,11 +1,12 @@
 #include "lviq/liko/liko.hpp"
 
 #include <Eigen/Eigenvalues>
-#include <algorithm>
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "lviq/voxelmap/point_to_plane.hpp"
 
@@ -37,6 +38,7 @@ void LikoConfig::validate() const {
   if (max_iterations < 1) fail("LikoConfig: max_iterations must be >= 1, got " + std::to_string(max_iterations));
   if (!(convergence_eps > 0.0)) fail("LikoConfig: convergence_eps must be > 0");
   if (min_matches < 1) fail("LikoConfig: min_matches must be >= 1");
+  if (max_points < 0) fail("LikoConfig: max_points must be >= 0 (0: all), got " + std::to_string(max_points));
   if (!(degeneracy_ratio >= 0.0 && degeneracy_ratio < 1.0)) fail("LikoConfig: degeneracy_ratio must be in [0, 1)");
   if (!(point_noise.range_sigma > 0.0) || !(point_noise.bearing_sigma >= 0.0)) {
     fail("LikoConfig: point noise sigmas must be positive");
@@ -46,8 +48,16 @@ void LikoConfig::validate() const {
 
 Liko::Liko(LikoConfig config) : config_((config.validate(), std::move(config))) {}
 
-LikoResult Liko::update(const State& prior, const StateCovariance& P, const std::vector<Vec3>& points_imu,
+LikoResult Liko::update(const State& prior, const StateCovariance& P, const std::vector<Vec3>& scan_imu,
                         const VoxelMap* map, const std::vector<LegVelocityMeasurement>& legs) const {
+  // At most max_points of the scan, every (n / max_points)-th: evenly spread over the sweep.
+  std::vector<Vec3> budget;
+  const std::size_t n_scan = scan_imu.size(), n_max = static_cast<std::size_t>(config_.max_points);
+  if (n_max > 0 && n_scan > n_max) {
+    budget.reserve(n_max);
+    for (std::size_t k = 0; k < n_max; ++k) budget.push_back(scan_imu[k * n_scan / n_max]);
+  }
+  const std::vector<Vec3>& points_imu = budget.empty() ? scan_imu : budget;
   const ReducedLayout layout = ReducedLayout::motion(config_.estimate_extrinsic);
   const int m = layout.dim();
   const int kp = layout.find(I::kP), kr = layout.find(I::kR), kv = layout.find(I::kV), kbg = layout.find(I::kBg);
@@ -56,7 +66,8 @@ LikoResult Liko::update(const State& prior, const StateCovariance& P, const std:
   LikoResult result;
   result.state = prior;
   result.covariance = P;
-  result.scan_points = static_cast<int>(points_imu.size());
+  result.scan_points = static_cast<int>(n_scan);
+  result.update_points = static_cast<int>(points_imu.size());
   const bool have_map = map != nullptr && map->numPlanes() > 0 && !points_imu.empty();
   if (!have_map && legs.empty()) return result;
 
@@ -96,33 +107,37 @@ LikoResult Liko::update(const State& prior, const StateCovariance& P, const std:
     result.legs.push_back(health);
   }
 
+  // Per-iterate buffers, allocated once.
+  std::vector<Vec3> p_world(points_imu.size());
+  std::vector<Mat3> cov_match(points_imu.size());
+  std::vector<Mat3> cov_pose(points_imu.size());
+  std::vector<std::pair<PointToPlaneJacobian, double>> terms;
+  terms.reserve(points_imu.size());
   State x = prior;
   for (int iter = 0; iter < config_.max_iterations; ++iter) {
     ReducedInformation info(m);
     if (have_map) {
       // Transform with the current iterate and re-associate (the planes near the new pose).
       const Pose T_wi = x.pose();
-      std::vector<Vec3> p_world(points_imu.size());
-      std::vector<Mat3> cov_match(points_imu.size());
-      std::vector<Mat3> cov_point(points_imu.size());
       for (std::size_t i = 0; i < points_imu.size(); ++i) {
         const Vec3 p_b = x.T_imu_lidar * p_lidar[i];
         p_world[i] = T_wi * p_b;
-        cov_point[i] = x.R * cov_imu[i] * x.R.transpose();
-        // Matching tolerates the pose uncertainty (as VoxelMap); the residual's variance does not
-        // include it, the state carries it.
-        cov_match[i] = worldPointCovariance(x.R, p_b, cov_imu[i], P_rot, P_pos);
+        // Matching tolerates the pose uncertainty (as VoxelMap, worldPointCovariance): the
+        // point's own noise plus the pose part. The residual's variance does not include the
+        // pose part (the state carries it), so it is kept apart to be taken off again.
+        cov_pose[i] = poseUncertaintyCovariance(x.R, p_b, P_rot, P_pos);
+        cov_match[i] = cov_pose[i];
+        cov_match[i].noalias() += x.R * cov_imu[i] * x.R.transpose();
       }
       const std::vector<PlaneMatch> matches = map->match(p_world, cov_match);
       // Pass 1: the matched residuals and the LiDAR position information H_pᵀR⁻¹H_p.
-      std::vector<std::pair<PointToPlaneJacobian, double>> terms;
-      terms.reserve(matches.size());
+      terms.clear();
       Mat3 info_p = Mat3::Zero();
       for (std::size_t i = 0; i < matches.size(); ++i) {
         const PlaneMatch& match = matches[i];
         if (!match.found) continue;
         const Vec3& n = match.normal;
-        const double var = match.variance - n.dot((cov_match[i] - cov_point[i]) * n);
+        const double var = match.variance - n.dot(cov_pose[i] * n);
         if (!(var > 1e-12)) continue;
         terms.emplace_back(pointToPlane(p_lidar[i], T_wi, x.T_imu_lidar, n, match.center), var);
         info_p.noalias() += n * n.transpose() / var;
@@ -214,7 +229,7 @@ void Liko::insertIntoMap(VoxelMap& map, const std::vector<Vec3>& points_imu, con
     points[i] = x.R * points_imu[i] + x.p;
     covs[i] = worldPointCovariance(x.R, points_imu[i], cov_b, P_rot, P_pos);
   }
-  map.insert(points, covs);
+  map.insert(std::move(points), std::move(covs));
 }
 
 }  // namespace lviq

@@ -29,6 +29,7 @@ struct LikoResult {
   int iterations = 0;
   bool converged = false;
   int scan_points = 0;
+  int update_points = 0;       ///< of those, the ones the update matched (LikoConfig::max_points)
   int matched_points = 0;      ///< at the last iterate
   bool lidar_used = false;     ///< at least min_matches matched
   /// Eigenvalues (ascending) of the LiDAR position information H_pᵀR⁻¹H_p [1/m²]; the
@@ -45,6 +46,7 @@ class Liko {
   /// Throws std::invalid_argument on a bad config.
   explicit Liko(LikoConfig config);
   /// The update of eq. 5 at the prior (x̂, P). `map` may be null or empty (then only legs).
+  /// Uses at most config.max_points of `points_imu` (evenly spread).
   LikoResult update(const State& prior, const StateCovariance& P, const std::vector<Vec3>& points_imu,
                     const VoxelMap* map, const std::vector<LegVelocityMeasurement>& legs) const;
   /// Inserts the scan at state x; point covariances include the pose uncertainty of P.

@@ -24,6 +24,11 @@ struct LikoConfig {
   double convergence_eps = 1e-3;     ///< stop when every component of the update is below this
   bool estimate_extrinsic = false;   ///< also update T_imu_lidar (its prior covariance must be > 0)
   int min_matches = 10;              ///< fewer matched points: the LiDAR residuals are not used
+  /// Points of the scan the update matches at most, evenly spread over it (0: all); map
+  /// insertion always takes the whole scan. The update's cost is linear in it. On campus_trot
+  /// (~4000 points after the 0.5 m downsampling) 2000 halves the update's time; the ATE moved
+  /// within the 2.4-3.5 mm spread that budgets of 1000-3000 gave (docs/liko.md §5).
+  int max_points = 2000;
   /// A position direction whose LiDAR information is below this fraction of the largest is
   /// degenerate: the LiDAR's position Jacobians are projected off it (0 keeps everything).
   double degeneracy_ratio = 0.01;
