@@ -69,6 +69,8 @@ void bindConfig(py::module_& m) {
   field<double>(cls, "imu_gyro_noise_density", D([](Config& c) -> double& { return c.imu_noise.gyro_noise_density; }), "rad/s/√Hz");
   field<double>(cls, "imu_accel_random_walk", D([](Config& c) -> double& { return c.imu_noise.accel_random_walk; }), "m/s³/√Hz");
   field<double>(cls, "imu_gyro_random_walk", D([](Config& c) -> double& { return c.imu_noise.gyro_random_walk; }), "rad/s²/√Hz");
+  field<double>(cls, "imu_noise_inflation", D([](Config& c) -> double& { return c.imu_noise_inflation; }),
+                "the filter's white-noise densities are the sensor's times this (touchdown vibration)");
   field<double>(cls, "gravity", D([](Config& c) -> double& { return c.static_init.gravity; }), "nominal |g| [m/s²]");
   field<double>(cls, "imu_max_dt", D([](Config& c) -> double& { return c.propagator.max_dt; }), "longer IMU gaps are time jumps [s]");
   field<double>(cls, "static_init_window", D([](Config& c) -> double& { return c.static_init.window; }), "still interval to confirm [s]");
@@ -84,10 +86,12 @@ void bindConfig(py::module_& m) {
   field<int>(cls, "map_max_layer", N([](Config& c) -> int& { return c.map.max_layer; }), "octree depth below the root");
   field<double>(cls, "map_radius", D([](Config& c) -> double& { return c.map_radius; }), "evict voxels farther than this [m]");
   field<int>(cls, "map_num_threads", N([](Config& c) -> int& { return c.map.num_threads; }), "insertion/matching workers (results do not depend on it)");
+  field<double>(cls, "map_eviction_slack", D([](Config& c) -> double& { return c.map.eviction_slack; }), "eviction sweeps once a voxel may be beyond radius*(1 + this)");
   field<int>(cls, "liko_max_iterations", N([](Config& c) -> int& { return c.liko.max_iterations; }), "iterations of the update");
   field<double>(cls, "liko_convergence_eps", D([](Config& c) -> double& { return c.liko.convergence_eps; }), "");
   field<int>(cls, "liko_min_matches", N([](Config& c) -> int& { return c.liko.min_matches; }), "");
   field<double>(cls, "liko_degeneracy_ratio", D([](Config& c) -> double& { return c.liko.degeneracy_ratio; }), "see docs/liko.md");
+  field<int>(cls, "liko_max_points", N([](Config& c) -> int& { return c.liko.max_points; }), "points the update matches at most (0: all)");
   field<bool>(cls, "liko_estimate_extrinsic", B([](Config& c) -> bool& { return c.liko.estimate_extrinsic; }), "update T_imu_lidar");
   field<double>(cls, "legs_window", D([](Config& c) -> double& { return c.liko.legs.window; }), "joint data per leg residual [s]");
   field<double>(cls, "legs_stance_velocity_sigma", D([](Config& c) -> double& { return c.liko.legs.stance_velocity_sigma; }), "m/s");

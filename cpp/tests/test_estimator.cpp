@@ -88,6 +88,21 @@ TEST(Estimator, LegInertialModeIsBoundedWithoutTheLidar) {
   EXPECT_LT((e.velocity - w.traj.velocity(e.t)).norm(), 0.05);
 }
 
+// The filter's IMU noise: the sensor's white-noise densities times the inflation, the random
+// walks as given; an inflation below 1 (a filter trusting its IMU more than the datasheet) is refused.
+TEST(Estimator, FilterImuNoiseInflatesTheWhiteNoiseOnly) {
+  EstimatorConfig c = worldConfig(EstimatorMode::kLio);
+  c.imu_noise = ImuNoise{2e-3, 2e-4, 3e-4, 2e-5};
+  c.imu_noise_inflation = 10.0;
+  const ImuNoise n = c.filterImuNoise();
+  EXPECT_DOUBLE_EQ(n.accel_noise_density, 2e-2);
+  EXPECT_DOUBLE_EQ(n.gyro_noise_density, 2e-3);
+  EXPECT_DOUBLE_EQ(n.accel_random_walk, 3e-4);
+  EXPECT_DOUBLE_EQ(n.gyro_random_walk, 2e-5);
+  c.imu_noise_inflation = 0.5;
+  EXPECT_THROW(Estimator{c}, std::invalid_argument);
+}
+
 TEST(Estimator, ModesWithoutTheirModuleAreRefusedOrReported) {
   EstimatorConfig c = worldConfig(EstimatorMode::kVio);
   try {

@@ -49,8 +49,8 @@ LikoConfig likoConfig(const EstimatorConfig& c) {
 Estimator::Estimator(EstimatorConfig config, std::optional<RobotModel> robot, std::optional<StereoCameras> cameras)
     : config_(checked(config)),
       robot_(std::move(robot)),
-      propagator_(config_.imu_noise, config_.propagator),
-      imu_only_(config_.imu_noise, ImuPropagatorConfig{config_.propagator.max_dt, false}),
+      propagator_(config_.filterImuNoise(), config_.propagator),
+      imu_only_(config_.filterImuNoise(), ImuPropagatorConfig{config_.propagator.max_dt, false}),
       static_init_(config_.static_init),
       preprocessor_(lidarConfig(config_)),
       map_(config_.map),
@@ -71,7 +71,7 @@ Estimator::Estimator(EstimatorConfig config, std::optional<RobotModel> robot, st
       v.use_legs = config_.viko_foot_factors && modeUsesLegs(config_.mode) && robot_.has_value();
       v.use_depth_consistency = modeUsesDepthConsistency(config_.mode);
       v.max_imu_gap = std::max(v.max_imu_gap, config_.max_latency);
-      viko_ = std::make_unique<VikoModule>(v, cameras->left, cameras->right, config_.imu_noise,
+      viko_ = std::make_unique<VikoModule>(v, cameras->left, cameras->right, config_.filterImuNoise(),
                                            v.use_legs ? &*robot_ : nullptr);
       image_width_ = cameras->left.width();
       image_height_ = cameras->left.height();

@@ -57,12 +57,20 @@ bool modeUsesDepthConsistency(EstimatorMode mode) {
   return mode == EstimatorMode::kFull || mode == EstimatorMode::kFullNoLegs;
 }
 
+ImuNoise EstimatorConfig::filterImuNoise() const {
+  ImuNoise n = imu_noise;
+  n.accel_noise_density *= imu_noise_inflation;
+  n.gyro_noise_density *= imu_noise_inflation;
+  return n;
+}
+
 void EstimatorConfig::validate() const {
   const ImuNoise& n = imu_noise;
   if (!(n.accel_noise_density > 0.0) || !(n.gyro_noise_density > 0.0) || !(n.accel_random_walk >= 0.0) ||
       !(n.gyro_random_walk >= 0.0)) {
     fail("IMU noise densities must be > 0 (random walks >= 0)");
   }
+  if (!(imu_noise_inflation >= 1.0)) fail("imu_noise_inflation must be >= 1, got " + std::to_string(imu_noise_inflation));
   if (!(propagator.max_dt > 0.0)) fail("propagator.max_dt must be > 0");
   if (!(static_init.gravity > 0.0)) fail("gravity must be > 0, got " + std::to_string(static_init.gravity));
   if (!(map_radius > 0.0)) fail("map_radius must be > 0, got " + std::to_string(map_radius));

@@ -44,7 +44,16 @@ struct InitialUncertainty {
 
 struct EstimatorConfig {
   EstimatorMode mode = EstimatorMode::kLiko;
-  ImuNoise imu_noise;
+  ImuNoise imu_noise;                   ///< the sensor's (datasheet, calibration)
+  /// The white-noise densities the filter and the window use are the sensor's times this. On a
+  /// walking robot the accelerometer and gyro also measure the trunk's touchdown vibration,
+  /// which a still calibration does not see; with the datasheet values the window trusts its
+  /// IMU factors over the images and the LiDAR (on the simulator's trot: campus_trot, 60 s,
+  /// mode full 13.2 mm ATE at 1, 2.3 mm at 10; docs/estimator.md). VINS-Fusion's EuRoC config
+  /// inflates its densities ~50x over EuRoC's sensor.yaml.
+  double imu_noise_inflation = 10.0;
+  /// imu_noise with the white-noise densities times imu_noise_inflation (random walks as given).
+  ImuNoise filterImuNoise() const;
   ImuPropagatorConfig propagator;
   StaticInitializerConfig static_init;  ///< its `gravity` is the nominal magnitude
   LidarPreprocessorConfig lidar;        ///< its T_imu_lidar is replaced by this struct's

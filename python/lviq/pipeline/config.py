@@ -41,6 +41,8 @@ class ImuSection(_Section):
     gyro_noise_density: Optional[PositiveFloat] = Field(None, description="rad/s/sqrt(Hz)")
     accel_random_walk: Optional[PositiveFloat] = Field(None, description="m/s^3/sqrt(Hz)")
     gyro_random_walk: Optional[PositiveFloat] = Field(None, description="rad/s^2/sqrt(Hz)")
+    noise_inflation: Optional[float] = Field(None, ge=1.0, description="the estimator's white-noise densities "
+                                             "are the sensor's times this: a walking trunk's vibration")
     gravity: Optional[PositiveFloat] = Field(None, description="nominal |g| (m/s^2)")
     max_dt: Optional[PositiveFloat] = Field(None, description="longer IMU gaps are time jumps (s)")
 
@@ -65,6 +67,7 @@ class MapSection(_Section):
     max_layer: Optional[int] = Field(None, ge=0, description="octree depth below a root voxel")
     radius: Optional[PositiveFloat] = Field(None, description="voxels farther than this (m) are evicted")
     num_threads: Optional[PositiveInt] = Field(None, description="map workers (results do not depend on it)")
+    eviction_slack: Optional[float] = Field(None, ge=0, description="sweep once a voxel may be beyond radius*(1 + this)")
 
 
 class LikoSection(_Section):
@@ -72,6 +75,7 @@ class LikoSection(_Section):
     convergence_eps: Optional[PositiveFloat] = None
     min_matches: Optional[PositiveInt] = Field(None, description="fewer point-to-plane matches: no update")
     degeneracy_ratio: Optional[PositiveFloat] = Field(None, description="see docs/liko.md")
+    max_points: Optional[int] = Field(None, ge=0, description="points the update matches at most (0: all)")
     estimate_extrinsic: Optional[bool] = Field(None, description="update T_imu_lidar online")
 
 
@@ -148,6 +152,7 @@ CORE_FIELDS = {
     ("imu", "gyro_noise_density"): "imu_gyro_noise_density",
     ("imu", "accel_random_walk"): "imu_accel_random_walk",
     ("imu", "gyro_random_walk"): "imu_gyro_random_walk",
+    ("imu", "noise_inflation"): "imu_noise_inflation",
     ("imu", "gravity"): "gravity",
     ("imu", "max_dt"): "imu_max_dt",
     ("init", "window"): "static_init_window",
@@ -163,10 +168,12 @@ CORE_FIELDS = {
     ("map", "max_layer"): "map_max_layer",
     ("map", "radius"): "map_radius",
     ("map", "num_threads"): "map_num_threads",
+    ("map", "eviction_slack"): "map_eviction_slack",
     ("liko", "max_iterations"): "liko_max_iterations",
     ("liko", "convergence_eps"): "liko_convergence_eps",
     ("liko", "min_matches"): "liko_min_matches",
     ("liko", "degeneracy_ratio"): "liko_degeneracy_ratio",
+    ("liko", "max_points"): "liko_max_points",
     ("liko", "estimate_extrinsic"): "liko_estimate_extrinsic",
     ("legs", "joint_position_noise"): "joint_position_noise",
     ("legs", "joint_velocity_noise"): "joint_velocity_noise",
