@@ -137,6 +137,65 @@ TEST(Marginalization, LinearToyProblemReproducesTheSchurComplement) {
   EXPECT_GT((y2 - Eigen::Vector2d(0.5, -1.0)).norm(), 1e-2);  // the solve moved the states
 }
 
+// One-dimensional dropped blocks (inverse depths) are eliminated by division when no residual
+// couples two of them, the rest by the pseudo-inverse: the prior must be the same Schur
+// complement as eliminating all dropped blocks at once, with and without such a coupling.
+TEST(Marginalization, DiagonalOneDimensionalBlocksGiveTheSameSchurComplement) {
+  for (const bool coupled : {false, true}) {
+    std::mt19937 rng(11);
+    Eigen::VectorXd x1 = randomMatrix(rng, 3, 1), x2 = randomMatrix(rng, 2, 1);
+    std::vector<Eigen::VectorXd> l(4, Eigen::VectorXd::Constant(1, 0.5));
+    std::vector<std::shared_ptr<LinearFactor>> factors;
+    std::vector<std::vector<int>> columns;  // 0: x1 (dropped), 1..4: l (dropped), 5: x2 (kept)
+    Marginalization marg;
+    auto add = [&](std::vector<int> which) {
+      std::vector<Eigen::MatrixXd> A;
+      std::vector<double*> blocks;
+      std::vector<int> drop;
+      for (size_t k = 0; k < which.size(); ++k) {
+        const int w = which[k];
+        const int cols = w == 0 ? 3 : w == 5 ? 2 : 1;
+        A.push_back(randomMatrix(rng, 2, cols));
+        blocks.push_back(w == 0 ? x1.data() : w == 5 ? x2.data() : l[w - 1].data());
+        if (w != 5) drop.push_back(static_cast<int>(k));
+      }
+      factors.push_back(std::make_shared<LinearFactor>(A, randomMatrix(rng, 2, 1)));
+      columns.push_back(which);
+      marg.addResidualBlock(factors.back(), nullptr, blocks, drop);
+    };
+    add({0});
+    for (int i = 1; i <= 4; ++i) {
+      add({0, i, 5});
+      add({i, 5});
+    }
+    if (coupled) add({1, 2});
+    const auto prior = marg.marginalize();
+
+    // By hand: columns x1 (0-2), l (3-6), x2 (7-8); eliminate the first 7 at once.
+    const int offsets[] = {0, 3, 4, 5, 6, 7};
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(2 * static_cast<int>(factors.size()), 9);
+    Eigen::VectorXd r(J.rows());
+    for (size_t f = 0; f < factors.size(); ++f) {
+      std::vector<std::vector<double>> values;
+      for (size_t k = 0; k < columns[f].size(); ++k) {
+        const int w = columns[f][k];
+        J.block(2 * f, offsets[w], 2, factors[f]->A(k).cols()) = factors[f]->A(k);
+        const double* x = w == 0 ? x1.data() : w == 5 ? x2.data() : l[w - 1].data();
+        values.emplace_back(x, x + factors[f]->A(k).cols());
+      }
+      r.segment(2 * f, 2) = testing::evaluateResidual(*factors[f], values);
+    }
+    const Eigen::MatrixXd H = J.transpose() * J;
+    const Eigen::VectorXd g = J.transpose() * r;
+    const Eigen::MatrixXd Hdd_inv = H.topLeftCorner(7, 7).inverse();
+    const Eigen::MatrixXd H_schur = H.bottomRightCorner(2, 2) - H.bottomLeftCorner(2, 7) * Hdd_inv * H.topRightCorner(7, 2);
+    const Eigen::VectorXd g_schur = g.tail(2) - H.bottomLeftCorner(2, 7) * Hdd_inv * g.head(7);
+    ASSERT_EQ(prior->blocks.size(), 1u) << "coupled " << coupled;
+    EXPECT_LT((prior->H - H_schur).norm(), 1e-10 * H_schur.norm()) << "coupled " << coupled;
+    EXPECT_LT((prior->g - g_schur).norm(), 1e-10 * g_schur.norm()) << "coupled " << coupled;
+  }
+}
+
 // rho(s) = s + s²/2: rho'' > 0, the case where the robust correction rescales the Jacobian
 // along the residual (Huber and Cauchy have rho'' ≤ 0 and only scale by sqrt(rho')).
 class QuadraticGrowthLoss final : public ceres::LossFunction {

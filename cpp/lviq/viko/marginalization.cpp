@@ -136,6 +136,9 @@ std::shared_ptr<MarginalizationPrior> Marginalization::marginalize(double eigenv
     }
   }
   if (order_kept.empty()) throw std::runtime_error("Marginalization: no parameter block is kept");
+  // One-dimensional dropped blocks (inverse depths) first: when no residual couples two of
+  // them, their block of H is diagonal and they are eliminated by division (below).
+  std::stable_partition(order_dropped.begin(), order_dropped.end(), [&](double* b) { return slots[b].tangent == 1; });
   int n = 0;
   auto place = [&](double* b) {
     slots[b].offset = n;
@@ -144,18 +147,23 @@ std::shared_ptr<MarginalizationPrior> Marginalization::marginalize(double eigenv
   std::for_each(order_dropped.begin(), order_dropped.end(), place);
   const int m = n;  // dropped tangent dimensions come first
   std::for_each(order_kept.begin(), order_kept.end(), place);
+  int m1 = static_cast<int>(std::count_if(order_dropped.begin(), order_dropped.end(),
+                                          [&](double* b) { return slots[b].tangent == 1; }));
 
   // Gauss–Newton system on the tangent spaces.
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
   Eigen::VectorXd g = Eigen::VectorXd::Zero(n);
+  std::vector<const Slot*> res_slots;
   for (const Residual& res : residuals_) {
     const int nr = res.cost->num_residuals();
     const size_t nb = res.blocks.size();
+    res_slots.clear();
+    for (double* b : res.blocks) res_slots.push_back(&slots.at(b));
     Eigen::VectorXd r(nr);
     std::vector<RowMatrix> J_ambient(nb);
     std::vector<double*> jac_ptrs(nb);
     for (size_t k = 0; k < nb; ++k) {
-      J_ambient[k].resize(nr, slots[res.blocks[k]].ambient);
+      J_ambient[k].resize(nr, res_slots[k]->ambient);
       jac_ptrs[k] = J_ambient[k].data();
     }
     if (!res.cost->Evaluate(res.blocks.data(), r.data(), jac_ptrs.data()) || !r.allFinite()) {
@@ -163,7 +171,7 @@ std::shared_ptr<MarginalizationPrior> Marginalization::marginalize(double eigenv
     }
     std::vector<Eigen::MatrixXd> J(nb);
     for (size_t k = 0; k < nb; ++k) {
-      const Slot& s = slots[res.blocks[k]];
+      const Slot& s = *res_slots[k];
       if (s.manifold) {
         RowMatrix plus_jacobian(s.ambient, s.tangent);
         s.manifold->PlusJacobian(res.blocks[k], plus_jacobian.data());
@@ -185,24 +193,42 @@ std::shared_ptr<MarginalizationPrior> Marginalization::marginalize(double eigenv
       r *= sqrt_rho1 / (1.0 - alpha);
     }
     for (size_t a = 0; a < nb; ++a) {
-      const Slot& sa = slots[res.blocks[a]];
-      g.segment(sa.offset, sa.tangent) += J[a].transpose() * r;
+      const Slot& sa = *res_slots[a];
+      g.segment(sa.offset, sa.tangent).noalias() += J[a].transpose() * r;
       for (size_t b = 0; b < nb; ++b) {
-        const Slot& sb = slots[res.blocks[b]];
-        H.block(sa.offset, sb.offset, sa.tangent, sb.tangent) += J[a].transpose() * J[b];
+        const Slot& sb = *res_slots[b];
+        H.block(sa.offset, sb.offset, sa.tangent, sb.tangent).noalias() += J[a].transpose() * J[b];
       }
     }
   }
 
-  // Schur complement of the dropped blocks.
+  // The leading one-dimensional dropped blocks, if H is diagonal on them, eliminated first:
+  // H_dd's pseudo-inverse below then works on the few remaining dropped dimensions only (the
+  // same Schur complement: for a positive semi-definite H it does not depend on the order).
+  const Eigen::MatrixXd D = H.topLeftCorner(m1, m1);
+  if (!D.isDiagonal(0.0)) m1 = 0;
+  if (m1 > 0) {
+    Eigen::VectorXd d_inv(m1);
+    for (int i = 0; i < m1; ++i) d_inv[i] = H(i, i) > eigenvalue_threshold ? 1.0 / H(i, i) : 0.0;
+    const int rest = n - m1;
+    const Eigen::MatrixXd B = H.bottomLeftCorner(rest, m1) * d_inv.asDiagonal();
+    Eigen::MatrixXd H_rest = H.bottomRightCorner(rest, rest);
+    H_rest.noalias() -= B * H.topRightCorner(m1, rest);
+    Eigen::VectorXd g_rest = g.tail(rest);
+    g_rest.noalias() -= B * g.head(m1);
+    H = std::move(H_rest);
+    g = std::move(g_rest);
+  }
+  // Schur complement of the (remaining) dropped blocks.
   const int k = n - m;
+  const int md = m - m1;
   const Eigen::MatrixXd Hdd_inv =
-      m > 0 ? pseudoInverse(H.topLeftCorner(m, m), eigenvalue_threshold) : Eigen::MatrixXd(0, 0);
-  const Eigen::MatrixXd Hkd = H.bottomLeftCorner(k, m);
+      md > 0 ? pseudoInverse(H.topLeftCorner(md, md), eigenvalue_threshold) : Eigen::MatrixXd(0, 0);
+  const Eigen::MatrixXd Hkd = H.bottomLeftCorner(k, md);
   auto prior = std::make_shared<MarginalizationPrior>();
   prior->H = H.bottomRightCorner(k, k) - Hkd * Hdd_inv * Hkd.transpose();
   prior->H = 0.5 * (prior->H + prior->H.transpose());
-  prior->g = g.tail(k) - Hkd * Hdd_inv * g.head(m);
+  prior->g = g.tail(k) - Hkd * Hdd_inv * g.head(md);
 
   factorize(*prior, eigenvalue_threshold);
   for (double* b : order_kept) {

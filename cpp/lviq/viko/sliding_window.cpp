@@ -32,6 +32,8 @@ long SlidingWindow::addFrame(double t, const Vec3& p, const Mat3& R, const Vec9&
   storePose(p, R, f->pose.data());
   Eigen::Map<Vec9>(f->speed_bias.data()) = speed_bias;
   f->imu = frames_.empty() ? nullptr : std::move(imu);
+  blocks_.insert(f->pose.data());
+  blocks_.insert(f->speed_bias.data());
   frames_.push_back(std::move(f));
   return frames_.back()->id;
 }
@@ -61,6 +63,7 @@ double* SlidingWindow::addFeature(long feature, long anchor_frame, double invers
   slot = std::make_unique<Feature>();
   slot->anchor_frame = anchor_frame;
   slot->inverse_depth = inverse_depth;
+  blocks_.insert(&slot->inverse_depth);
   return &slot->inverse_depth;
 }
 
@@ -68,6 +71,7 @@ void SlidingWindow::removeFeature(long feature) {
   const auto it = features_.find(feature);
   if (it == features_.end()) return;
   takeFactorsTouching({&it->second->inverse_depth});
+  blocks_.erase(&it->second->inverse_depth);
   features_.erase(it);
 }
 
@@ -77,17 +81,10 @@ void SlidingWindow::addExternalBlock(double* block, int size, std::shared_ptr<co
     throw std::invalid_argument("SlidingWindow::addExternalBlock: bad block");
   }
   externals_[block] = {size, std::move(manifold), constant};
+  blocks_.insert(block);
 }
 
-bool SlidingWindow::knownBlock(const double* block) const {
-  for (const auto& f : frames_) {
-    if (block == f->pose.data() || block == f->speed_bias.data()) return true;
-  }
-  for (const auto& [id, feature] : features_) {
-    if (block == &feature->inverse_depth) return true;
-  }
-  return externals_.count(const_cast<double*>(block)) > 0;
-}
+bool SlidingWindow::knownBlock(const double* block) const { return blocks_.count(block) > 0; }
 
 std::shared_ptr<const ceres::Manifold> SlidingWindow::manifoldOf(const double* block) const {
   for (const auto& f : frames_) {
@@ -112,9 +109,10 @@ SlidingWindow::FactorId SlidingWindow::addFactor(std::shared_ptr<ceres::CostFunc
 
 std::vector<SlidingWindow::Factor> SlidingWindow::takeFactorsTouching(const std::vector<const double*>& blocks) {
   std::vector<Factor> taken;
+  const std::unordered_set<const double*> touched(blocks.begin(), blocks.end());
   for (auto it = factors_.begin(); it != factors_.end();) {
     const auto& fb = it->second.blocks;
-    if (std::any_of(fb.begin(), fb.end(), [&](const double* b) { return contains(blocks, b); })) {
+    if (std::any_of(fb.begin(), fb.end(), [&](const double* b) { return touched.count(b) > 0; })) {
       taken.push_back(std::move(it->second));
       it = factors_.erase(it);
     } else {
@@ -181,11 +179,12 @@ void SlidingWindow::marginalize(const std::vector<Factor>& factors, const std::v
   for (const auto& [block, e] : externals_) {
     if (e.manifold) marg.setManifold(block, e.manifold);
   }
+  const std::unordered_set<const double*> dropped_set(dropped.begin(), dropped.end());
   auto add = [&](std::shared_ptr<const ceres::CostFunction> cost, std::shared_ptr<const ceres::LossFunction> loss,
                  const std::vector<double*>& blocks) {
     std::vector<int> drop;
     for (size_t k = 0; k < blocks.size(); ++k) {
-      if (contains(dropped, blocks[k])) drop.push_back(static_cast<int>(k));
+      if (dropped_set.count(blocks[k])) drop.push_back(static_cast<int>(k));
     }
     marg.addResidualBlock(std::move(cost), std::move(loss), blocks, drop);
   };
@@ -209,6 +208,7 @@ std::vector<long> SlidingWindow::marginalizeOldest() {
   factors.push_back({std::make_shared<ImuFactor>(next.imu, config_.gravity), nullptr,
                      {oldest.pose.data(), oldest.speed_bias.data(), next.pose.data(), next.speed_bias.data()}});
   marginalize(factors, dropped);
+  for (const double* b : dropped) blocks_.erase(b);
   for (long id : gone) features_.erase(id);
   next.imu = nullptr;
   frames_.pop_front();
@@ -232,6 +232,7 @@ std::vector<long> SlidingWindow::dropSecondNewest() {
       marginalize({}, blocks);
     }
   }
+  for (const double* b : blocks) blocks_.erase(b);
   frames_.erase(frames_.end() - 2);
   return gone;
 }

@@ -13,6 +13,7 @@
 #include <deque>
 #include <map>
 #include <memory>
+#include <unordered_set>
 #include <vector>
 
 #include "lviq/viko/imu_preintegration.hpp"
@@ -123,6 +124,7 @@ class SlidingWindow {
   std::map<long, std::unique_ptr<Feature>> features_;
   std::map<double*, External> externals_;
   std::map<FactorId, Factor> factors_;
+  std::unordered_set<const double*> blocks_;  ///< every frame, feature and external block (knownBlock)
   std::shared_ptr<const MarginalizationPrior> prior_;
 };
 

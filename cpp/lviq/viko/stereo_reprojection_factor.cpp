@@ -9,33 +9,38 @@ namespace {
 
 using Mat36 = Eigen::Matrix<double, 3, 6>;
 using Mat23 = Eigen::Matrix<double, 2, 3>;
+using Mat26 = Eigen::Matrix<double, 2, 6>;
 
-// The chain of eq. 14 from the anchor bearing to camera `target` of frame j, with the
-// derivatives of the point w.r.t. every tangent it depends on.
-struct TwoFramePoint {
-  Vec3 p;  // in the target camera
-  Mat36 d_pose_i, d_pose_j, d_anchor_ext, d_target_ext;
-  Vec3 d_inverse_depth;
+// The chain of eq. 14 from the anchor bearing to body frame j, shared by both cameras of j:
+// the point p_bj and its derivatives w.r.t. the tangents it depends on, columns pose_i (6),
+// pose_j (6), anchor extrinsic (6), λ (1). A target camera t then only adds
+// P_t = R_tᵀ (p_bj − t_t), whose derivative w.r.t. p_bj is R_tᵀ.
+struct BodyPoint {
+  Vec3 p_bj;
+  Eigen::Matrix<double, 3, 19> d;
 };
 
-TwoFramePoint twoFramePoint(const Vec3& u, double lambda, const PoseBlock& Ti, const PoseBlock& Tj,
-                            const PoseBlock& anchor_ext, const PoseBlock& target_ext) {
+BodyPoint bodyPoint(const Vec3& u, double lambda, const PoseBlock& Ti, const PoseBlock& Tj, const PoseBlock& anchor_ext) {
   const Vec3 p_ca = u / lambda;
   const Vec3 p_bi = anchor_ext.R * p_ca + anchor_ext.p;
   const Vec3 p_w = Ti.R * p_bi + Ti.p;
-  const Vec3 p_bj = Tj.R.transpose() * (p_w - Tj.p);
-  TwoFramePoint out;
-  out.p = target_ext.R.transpose() * (p_bj - target_ext.p);
-  const Mat3 M = target_ext.R.transpose() * Tj.R.transpose();  // world -> target camera
-  const Mat3 A = M * Ti.R;                                     // body i -> target camera
-  const Mat3 B = A * anchor_ext.R;                             // anchor camera -> target camera
-  out.d_pose_i << M, -A * so3::hat(p_bi);
-  out.d_pose_j << -M, target_ext.R.transpose() * so3::hat(p_bj);
-  out.d_anchor_ext << A, -B * so3::hat(p_ca);
-  out.d_target_ext << -target_ext.R.transpose(), so3::hat(out.p);
-  out.d_inverse_depth = -B * u / (lambda * lambda);
+  const Mat3 Q = Tj.R.transpose();  // world -> body j
+  BodyPoint out;
+  out.p_bj = Q * (p_w - Tj.p);
+  const Mat3 P = Q * Ti.R;          // body i -> body j
+  const Mat3 S = P * anchor_ext.R;  // anchor camera -> body j
+  out.d << Q, -P * so3::hat(p_bi), -Q, so3::hat(out.p_bj), P, -S * so3::hat(p_ca), -S * u / (lambda * lambda);
   return out;
 }
+
+// A point in target camera t (extrinsic T_b_ct) of frame j: its whitened projection residual,
+// ∂r/∂(pose_i, pose_j, anchor extrinsic, λ) (2 x 19) and ∂r/∂(target extrinsic) (2 x 6).
+struct CameraResidual {
+  bool in_front = false;
+  Vec2 r;
+  Eigen::Matrix<double, 2, 19> d_chain;
+  Mat26 d_target_ext;
+};
 
 // ∂(observation − π(p))/∂p for π(p) = (x/z, y/z).
 Mat23 negativeProjectionJacobian(const Vec3& p) {
@@ -51,6 +56,22 @@ Vec2 projectionResidual(const Vec2& observation, const Vec3& p) { return observa
 // A point at or behind the camera has no projection; Ceres then rejects the step (the window
 // drops such features before it solves).
 constexpr double kMinDepth = 1e-6;
+
+CameraResidual cameraResidual(const BodyPoint& b, const PoseBlock& target_ext, const Vec2& observation,
+                              const Eigen::Matrix2d& sqrt_info, bool with_jacobians) {
+  CameraResidual out;
+  const Mat3 Rt_t = target_ext.R.transpose();
+  const Vec3 p = Rt_t * (b.p_bj - target_ext.p);
+  if (p.z() < kMinDepth) return out;
+  out.in_front = true;
+  out.r = sqrt_info * projectionResidual(observation, p);
+  if (!with_jacobians) return out;
+  const Mat23 G = sqrt_info * negativeProjectionJacobian(p);
+  const Mat23 K = G * Rt_t;
+  out.d_chain.noalias() = K * b.d;
+  out.d_target_ext << -K, G * so3::hat(p);
+  return out;
+}
 
 template <int Rows, int Cols>
 void setBlock(double** jacobians, int index, int row, const Eigen::Matrix<double, Rows, Cols>& block, int total_rows) {
@@ -77,32 +98,37 @@ bool StereoReprojectionFactor::Evaluate(double const* const* parameters, double*
                                         double** jacobians) const {
   const PoseBlock Ti(parameters[0]), Tj(parameters[1]), ext_l(parameters[2]), ext_r(parameters[3]);
   const double lambda = parameters[4][0];
-  const TwoFramePoint L = twoFramePoint(anchor_, lambda, Ti, Tj, ext_l, ext_l);
-  const TwoFramePoint R = twoFramePoint(anchor_, lambda, Ti, Tj, ext_l, ext_r);
+  const bool with_jacobians = jacobians != nullptr;
+  const BodyPoint b = bodyPoint(anchor_, lambda, Ti, Tj, ext_l);
+  const CameraResidual L = cameraResidual(b, ext_l, left_, sqrt_info_left_, with_jacobians);
+  const CameraResidual R = cameraResidual(b, ext_r, right_, sqrt_info_right_, with_jacobians);
   // A point behind a camera at the state tried gives nothing instead of failing the evaluation:
   // a failed evaluation makes the solver reject the step, and a feature near the camera plane
   // can then stall every step of the window; the outlier pass after the solve drops such a
   // feature (FeatureManager). The same in the two factors below.
-  if (L.p.z() < kMinDepth || R.p.z() < kMinDepth) return zeroEvaluation(*this, residuals, jacobians);
+  if (!L.in_front || !R.in_front) return zeroEvaluation(*this, residuals, jacobians);
   Eigen::Map<Eigen::Vector4d> r(residuals);
-  r.head<2>() = sqrt_info_left_ * projectionResidual(left_, L.p);
-  r.tail<2>() = sqrt_info_right_ * projectionResidual(right_, R.p);
-  if (jacobians == nullptr) return true;
-  const Mat23 GL = sqrt_info_left_ * negativeProjectionJacobian(L.p);
-  const Mat23 GR = sqrt_info_right_ * negativeProjectionJacobian(R.p);
-  const Eigen::Matrix<double, 2, 6> zero26 = Eigen::Matrix<double, 2, 6>::Zero();
+  r << L.r, R.r;
+  if (!with_jacobians) return true;
+  Eigen::Matrix<double, 4, 19> chain;
+  chain << L.d_chain, R.d_chain;
   // The left extrinsic enters the left residual twice: as anchor and as target camera.
-  const Eigen::Matrix<double, 2, 6> left_ext = GL * (L.d_anchor_ext + L.d_target_ext);
-  setBlock(jacobians, 0, 0, liftPoseJacobian<2>(GL * L.d_pose_i, Ti.q), 4);
-  setBlock(jacobians, 0, 2, liftPoseJacobian<2>(GR * R.d_pose_i, Ti.q), 4);
-  setBlock(jacobians, 1, 0, liftPoseJacobian<2>(GL * L.d_pose_j, Tj.q), 4);
-  setBlock(jacobians, 1, 2, liftPoseJacobian<2>(GR * R.d_pose_j, Tj.q), 4);
-  setBlock(jacobians, 2, 0, liftPoseJacobian<2>(left_ext, ext_l.q), 4);
-  setBlock(jacobians, 2, 2, liftPoseJacobian<2>(GR * R.d_anchor_ext, ext_l.q), 4);
-  setBlock(jacobians, 3, 0, liftPoseJacobian<2>(zero26, ext_r.q), 4);
-  setBlock(jacobians, 3, 2, liftPoseJacobian<2>(GR * R.d_target_ext, ext_r.q), 4);
-  setBlock(jacobians, 4, 0, Eigen::Matrix<double, 2, 1>(GL * L.d_inverse_depth), 4);
-  setBlock(jacobians, 4, 2, Eigen::Matrix<double, 2, 1>(GR * R.d_inverse_depth), 4);
+  chain.block<2, 6>(0, 12) += L.d_target_ext;
+  auto lift = [&](int index, const Eigen::Matrix<double, 4, 6>& tangent, const Quat& q) {
+    if (jacobians[index] == nullptr) return;
+    Eigen::Map<Eigen::Matrix<double, 4, 7, Eigen::RowMajor>> J(jacobians[index]);
+    J = liftPoseJacobian<4>(tangent, q);
+  };
+  lift(0, chain.middleCols<6>(0), Ti.q);
+  lift(1, chain.middleCols<6>(6), Tj.q);
+  lift(2, chain.middleCols<6>(12), ext_l.q);
+  Eigen::Matrix<double, 4, 6> right_ext;
+  right_ext << Mat26::Zero(), R.d_target_ext;
+  lift(3, right_ext, ext_r.q);
+  if (jacobians[4] != nullptr) {
+    Eigen::Map<Eigen::Vector4d> J(jacobians[4]);
+    J = chain.col(18);
+  }
   return true;
 }
 
@@ -113,16 +139,17 @@ MonoReprojectionFactor::MonoReprojectionFactor(const Vec2& anchor, const Vec2& l
 bool MonoReprojectionFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
   const PoseBlock Ti(parameters[0]), Tj(parameters[1]), ext_l(parameters[2]);
   const double lambda = parameters[3][0];
-  const TwoFramePoint L = twoFramePoint(anchor_, lambda, Ti, Tj, ext_l, ext_l);
-  if (L.p.z() < kMinDepth) return zeroEvaluation(*this, residuals, jacobians);
+  const bool with_jacobians = jacobians != nullptr;
+  const CameraResidual L =
+      cameraResidual(bodyPoint(anchor_, lambda, Ti, Tj, ext_l), ext_l, left_, sqrt_info_left_, with_jacobians);
+  if (!L.in_front) return zeroEvaluation(*this, residuals, jacobians);
   Eigen::Map<Eigen::Vector2d> r(residuals);
-  r = sqrt_info_left_ * projectionResidual(left_, L.p);
-  if (jacobians == nullptr) return true;
-  const Mat23 G = sqrt_info_left_ * negativeProjectionJacobian(L.p);
-  setBlock(jacobians, 0, 0, liftPoseJacobian<2>(G * L.d_pose_i, Ti.q), 2);
-  setBlock(jacobians, 1, 0, liftPoseJacobian<2>(G * L.d_pose_j, Tj.q), 2);
-  setBlock(jacobians, 2, 0, liftPoseJacobian<2>(G * (L.d_anchor_ext + L.d_target_ext), ext_l.q), 2);
-  setBlock(jacobians, 3, 0, Eigen::Matrix<double, 2, 1>(G * L.d_inverse_depth), 2);
+  r = L.r;
+  if (!with_jacobians) return true;
+  setBlock(jacobians, 0, 0, liftPoseJacobian<2>(L.d_chain.middleCols<6>(0), Ti.q), 2);
+  setBlock(jacobians, 1, 0, liftPoseJacobian<2>(L.d_chain.middleCols<6>(6), Tj.q), 2);
+  setBlock(jacobians, 2, 0, liftPoseJacobian<2>(Mat26(L.d_chain.middleCols<6>(12) + L.d_target_ext), ext_l.q), 2);
+  setBlock(jacobians, 3, 0, Eigen::Matrix<double, 2, 1>(L.d_chain.col(18)), 2);
   return true;
 }
 
