@@ -1,9 +1,10 @@
 #include "lviq/viko/window_covariance.hpp"
 
 #include <Eigen/Cholesky>
-#include <Eigen/Sparse>
 #include <algorithm>
 #include <memory>
+#include <stdexcept>
+#include <utility>
 
 #include "lviq/viko/imu_factor.hpp"
 #include "lviq/viko/pose_manifold.hpp"
@@ -100,31 +101,69 @@ bool newestFrameCovariance(const WindowFactors& f, bool with_extrinsics, Eigen::
   eo.num_threads = 1;
   ceres::CRSMatrix crs;
   if (!problem.Evaluate(eo, nullptr, nullptr, nullptr, &crs)) return false;
-  const Eigen::Map<const Eigen::SparseMatrix<double, Eigen::RowMajor>> J(
-      crs.num_rows, crs.num_cols, static_cast<Eigen::Index>(crs.values.size()), crs.rows.data(), crs.cols.data(),
-      crs.values.data());
-  const Eigen::SparseMatrix<double> H = Eigen::SparseMatrix<double>(J.transpose()) * J;
+  // H = JᵀJ from the rows of J, in blocks: H_xx (upper triangle, row-major so that a row's
+  // pairs are contiguous), H_λλ (diagonal: a row touches at most one λ) and H_λx (a row per λ).
+  // A row holds a few dozen entries, so this costs Σ nnz² (no sparse-sparse product), and the
+  // λs are then eliminated one by one on the few columns each one touches.
+  using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   const int n_x = crs.num_cols - n_lambda;
-  // Eliminate the inverse depths (Schur complement on their diagonal block).
-  const Eigen::MatrixXd Hxx = Eigen::MatrixXd(H.bottomRightCorner(n_x, n_x));
-  const Eigen::MatrixXd Hxl = Eigen::MatrixXd(H.bottomLeftCorner(n_x, n_lambda));
-  Eigen::VectorXd d_inv(n_lambda);
-  for (int i = 0; i < n_lambda; ++i) {
-    const double d = H.coeff(i, i);
-    d_inv[i] = d > 1e-12 ? 1.0 / d : 0.0;
+  RowMatrix Hxx = RowMatrix::Zero(n_x, n_x);
+  RowMatrix Hlx = RowMatrix::Zero(n_lambda, n_x);
+  Eigen::VectorXd Hll = Eigen::VectorXd::Zero(n_lambda);
+  std::vector<std::pair<int, double>> row;  // (x column, value)
+  for (int r = 0; r < crs.num_rows; ++r) {
+    int lambda = -1;
+    double v_lambda = 0.0;
+    row.clear();
+    for (int a = crs.rows[r]; a < crs.rows[r + 1]; ++a) {
+      if (crs.values[a] == 0.0) continue;
+      if (crs.cols[a] < n_lambda) {
+        if (lambda >= 0) throw std::logic_error("newestFrameCovariance: a residual touches two inverse depths");
+        lambda = crs.cols[a];
+        v_lambda = crs.values[a];
+      } else {
+        row.emplace_back(crs.cols[a] - n_lambda, crs.values[a]);
+      }
+    }
+    for (size_t a = 0; a < row.size(); ++a) {
+      for (size_t b = a; b < row.size(); ++b) {
+        const auto [i, j] = std::minmax(row[a].first, row[b].first);
+        Hxx(i, j) += row[a].second * row[b].second;
+      }
+    }
+    if (lambda < 0) continue;
+    Hll[lambda] += v_lambda * v_lambda;
+    for (const auto& [c, v] : row) Hlx(lambda, c) += v_lambda * v;
   }
-  const Eigen::MatrixXd S = Hxx - Hxl * d_inv.asDiagonal() * Hxl.transpose();
+  Eigen::MatrixXd S = Hxx.selfadjointView<Eigen::Upper>();
+  // Eliminate the inverse depths (Schur complement on their diagonal block).
+  std::vector<int> nz;
+  for (int l = 0; l < n_lambda; ++l) {
+    if (!(Hll[l] > 1e-12)) continue;
+    nz.clear();
+    for (int c = 0; c < n_x; ++c) {
+      if (Hlx(l, c) != 0.0) nz.push_back(c);
+    }
+    const double d_inv = 1.0 / Hll[l];
+    for (int j : nz) {
+      const double hj = Hlx(l, j) * d_inv;
+      for (int i : nz) S(i, j) -= Hlx(l, i) * hj;
+    }
+  }
   const Eigen::LLT<Eigen::MatrixXd> llt(S);
   if (llt.info() != Eigen::Success) return false;
-  const Eigen::MatrixXd Sinv = llt.solve(Eigen::MatrixXd::Identity(n_x, n_x));
   std::vector<int> keep;
   for (int k = 0; k < 15; ++k) keep.push_back((n - 1) * 15 + k);  // newest pose (6) + speed-bias (9)
   if (with_extrinsics) {
     for (int k = 0; k < 12; ++k) keep.push_back(n * 15 + k);
   }
+  // Only the kept columns of S⁻¹ are needed.
+  Eigen::MatrixXd E = Eigen::MatrixXd::Zero(n_x, static_cast<Eigen::Index>(keep.size()));
+  for (size_t j = 0; j < keep.size(); ++j) E(keep[j], static_cast<Eigen::Index>(j)) = 1.0;
+  const Eigen::MatrixXd Sinv_cols = llt.solve(E);
   cov->resize(keep.size(), keep.size());
   for (size_t i = 0; i < keep.size(); ++i) {
-    for (size_t j = 0; j < keep.size(); ++j) (*cov)(i, j) = Sinv(keep[i], keep[j]);
+    for (size_t j = 0; j < keep.size(); ++j) (*cov)(i, j) = Sinv_cols(keep[i], j);
   }
   return cov->allFinite();
 }
