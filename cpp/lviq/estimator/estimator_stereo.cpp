@@ -21,10 +21,9 @@ void Estimator::handleStereo(const QueuedFrame& frame) {
   const auto start = std::chrono::steady_clock::now();
   const TrackedFrame& tracked = frame.tracked.get();
   // With a window running, the IMU-only propagator holds its newest frame's result carried here.
+  const bool carried = imu_only_.propagateTo(frame.t) == PropagationStatus::kOk;
   std::optional<ImuOnlyPrior> imu_only;
-  if (viko_->numFrames() > 0 && imu_only_.propagateTo(frame.t) == PropagationStatus::kOk) {
-    imu_only = ImuOnlyPrior{imu_only_.state(), imu_only_.covariance()};
-  }
+  if (carried && viko_->numFrames() > 0) imu_only = ImuOnlyPrior{imu_only_.state(), imu_only_.covariance()};
   const VikoResult r = viko_->processTracked(tracked, frame.left, propagator_.state(), propagator_.covariance(),
                                              imu_only ? &*imu_only : nullptr);
   if (r.updated) {
@@ -33,7 +32,7 @@ void Estimator::handleStereo(const QueuedFrame& frame) {
   } else {
     ++counters_.viko_failures;
   }
-  if (r.in_window && imu_only_.propagateTo(frame.t) == PropagationStatus::kOk) imu_only_.setState(r.state, r.covariance);
+  if (r.in_window && carried) imu_only_.setState(r.state, r.covariance);
   last_tracks_ = tracked.tracks;
   const VikoHealth& vh = r.health;
   addTiming("viko", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());

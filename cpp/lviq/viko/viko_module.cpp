@@ -252,7 +252,7 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
   Eigen::MatrixXd P_u = selectBlock(P_prior, idx, idx);
   P_u.diagonal().array() += config_.prior_variance_floor;
   std::string error;
-  const bool filter_factor = addFilterFactor(newest, prior, P_u, imu_only, &error);
+  const bool filter_factor = addFilterFactor(newest, prior, idx, P_u, imu_only, &error);
   if (!error.empty()) return fail(result, error);
   // A frame holding filter updates is never dropped (that would discard them): it is
   // marginalised like a keyframe.
@@ -356,8 +356,8 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
   return result;
 }
 
-bool VikoModule::addFilterFactor(SlidingWindow::Frame& frame, const State& prior, const Eigen::MatrixXd& P_u,
-                                 const ImuOnlyPrior* imu_only, std::string* error) {
+bool VikoModule::addFilterFactor(SlidingWindow::Frame& frame, const State& prior, const std::vector<int>& idx,
+                                 const Eigen::MatrixXd& P_u, const ImuOnlyPrior* imu_only, std::string* error) {
   const int n = static_cast<int>(P_u.rows());
   const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
   const Eigen::LLT<Eigen::MatrixXd> llt(P_u);
@@ -383,7 +383,6 @@ bool VikoModule::addFilterFactor(SlidingWindow::Frame& frame, const State& prior
     // the one into the other, on δ = x ⊟ x_0 (first order): information Λ = Y_f − Y_0 and
     // minimum z with Λz = Y_f (x_f ⊟ x_0); at the blocks' values x_lin its gradient is
     // g = Λ (x_lin ⊟ x_0) − Y_f (x_f ⊟ x_0).
-    const std::vector<int> idx = windowStateIndices(extrinsics_free_);
     Eigen::MatrixXd P_0 = selectBlock(imu_only->covariance, idx, idx);
     P_0.diagonal().array() += config_.prior_variance_floor;
     const Eigen::LLT<Eigen::MatrixXd> llt0(P_0);
@@ -396,12 +395,7 @@ bool VikoModule::addFilterFactor(SlidingWindow::Frame& frame, const State& prior
     x_lin.T_imu_cam0 = readPose(T_b_cl_.data());
     x_lin.T_imu_cam1 = readPose(T_b_cr_.data());
     const StateVector d_f = prior.boxminus(imu_only->state), d_lin = x_lin.boxminus(imu_only->state);
-    Eigen::VectorXd df(n), dl(n);
-    for (int i = 0; i < n; ++i) {
-      df[i] = d_f[idx[i]];
-      dl[i] = d_lin[idx[i]];
-    }
-    const Eigen::VectorXd g = Lambda * dl - Y_f * df;
+    const Eigen::VectorXd g = Lambda * d_lin(idx) - Y_f * d_f(idx);
     // What the filter's cancellation leaves below this is rounding, not information.
     const double threshold = 1e-9 * Y_f.diagonal().maxCoeff();
     if (!(Lambda.diagonal().maxCoeff() > threshold)) return false;  // no update since

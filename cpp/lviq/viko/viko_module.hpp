@@ -181,8 +181,9 @@ class VikoModule {
   /// The filter on the newest frame (`frame`, just added at the prior): its full prior on a
   /// window's first frame, afterwards the factor of its updates since the previous frame.
   /// Returns whether a factor was added; false with *error set when the covariance is unusable.
-  bool addFilterFactor(SlidingWindow::Frame& frame, const State& prior, const Eigen::MatrixXd& P_u,
-                       const ImuOnlyPrior* imu_only, std::string* error);
+  /// `idx`: the window's state indices (windowStateIndices), P_u the prior's covariance on them.
+  bool addFilterFactor(SlidingWindow::Frame& frame, const State& prior, const std::vector<int>& idx,
+                       const Eigen::MatrixXd& P_u, const ImuOnlyPrior* imu_only, std::string* error);
   /// Forgets the filter factors the window no longer holds (after it slid).
   void pruneFilterFactors();
   VikoResult fail(VikoResult result, const std::string& why);
