@@ -25,6 +25,15 @@ PointCloud roomScan(const Pose& T, std::mt19937& rng, int columns = 900) {
   return testing::sweep(kRoom, pattern, testing::staticPose(T), 0.0, 0.02, &rng);
 }
 
+// An endless corridor along x (walls at y = ±2, floor and ceiling), seen to max_range.
+std::vector<Vec3> corridorScan(const Pose& T, std::mt19937& rng, double max_range) {
+  static const std::vector<testing::ScenePlane> corridor = {
+      {Vec3::UnitY(), -2.0}, {-Vec3::UnitY(), -2.0}, {Vec3::UnitZ(), -0.5}, {-Vec3::UnitZ(), -2.5}};
+  testing::ScanPattern pattern;
+  pattern.columns = 360;
+  return testing::sweep(corridor, pattern, testing::staticPose(T), 0.0, 0.02, &rng, max_range).points;
+}
+
 VoxelMapConfig baseConfig() {
   VoxelMapConfig cfg;
   cfg.noise = {0.02, 0.002};
@@ -210,18 +219,14 @@ TEST(VoxelMap, MatchingDuringABackgroundRefitSeesOnlyPublishedPlanes) {
 
 TEST(VoxelMap, EvictionKeepsMemoryFlatOnALongRun) {
   // An endless corridor: without eviction the map would grow with the distance driven.
-  const std::vector<testing::ScenePlane> corridor = {
-      {Vec3::UnitY(), -2.0}, {-Vec3::UnitY(), -2.0}, {Vec3::UnitZ(), -0.5}, {-Vec3::UnitZ(), -2.5}};
   VoxelMapConfig cfg = baseConfig();
   VoxelMap map(cfg);
   std::mt19937 rng(9);
-  testing::ScanPattern pattern;
-  pattern.columns = 360;
   const double radius = 15.0;
   std::vector<std::size_t> voxels, points;
   for (int step = 0; step < 60; ++step) {
     const Pose T{so3::Exp(Vec3(0, 0, 0.1 * std::sin(step))), Vec3(3.0 * step, 0.0, 0.0)};
-    map.insertScan(testing::sweep(corridor, pattern, testing::staticPose(T), 0.0, 0.02, &rng, 30.0).points, T);
+    map.insertScan(corridorScan(T, rng, 30.0), T);
     map.removeFarFrom(T.t, radius);
     voxels.push_back(map.numVoxels());
     points.push_back(map.numStoredPoints());
@@ -242,14 +247,10 @@ TEST(VoxelMap, PlaneCountAndEvictionStayExactWhenSweepsAreSkipped) {
   // then a jump (the sweep must run). After each call the kept planes lie within the radius
   // (plus a voxel's half diagonal: a plane's centre is inside its voxel) and the plane count
   // kept by insert/publish/evict equals the planes there are.
-  const std::vector<testing::ScenePlane> corridor = {
-      {Vec3::UnitY(), -2.0}, {-Vec3::UnitY(), -2.0}, {Vec3::UnitZ(), -0.5}, {-Vec3::UnitZ(), -2.5}};
   VoxelMapConfig cfg = baseConfig();
   cfg.eviction_slack = 0.0;
   VoxelMap map(cfg);
   std::mt19937 rng(4);
-  testing::ScanPattern pattern;
-  pattern.columns = 360;
   const double radius = 12.0, slack = 0.5 * std::sqrt(3.0) * cfg.voxel_size + 1e-9;
   auto check = [&](const Vec3& at) {
     const std::vector<Plane> planes = map.planes();
@@ -258,7 +259,7 @@ TEST(VoxelMap, PlaneCountAndEvictionStayExactWhenSweepsAreSkipped) {
   };
   for (int step = 0; step < 40; ++step) {
     const Pose T{so3::Exp(Vec3(0, 0, 0.05 * std::sin(step))), Vec3(0.3 * (step % 10), 0.0, 0.0)};
-    map.insertScan(testing::sweep(corridor, pattern, testing::staticPose(T), 0.0, 0.02, &rng, 30.0).points, T);
+    map.insertScan(corridorScan(T, rng, 30.0), T);
     map.removeFarFrom(T.t, radius);
     check(T.t);
   }
@@ -274,20 +275,16 @@ TEST(VoxelMap, PlaneCountAndEvictionStayExactWhenSweepsAreSkipped) {
 TEST(VoxelMap, EvictionSlackBoundsTheMapAndASweepCutsItToTheRadius) {
   // With a slack, voxels up to radius·(1 + slack) away may stay between sweeps (far fewer
   // sweeps), never farther; a sweep, when one runs, keeps only those within the radius.
-  const std::vector<testing::ScenePlane> corridor = {
-      {Vec3::UnitY(), -2.0}, {-Vec3::UnitY(), -2.0}, {Vec3::UnitZ(), -0.5}, {-Vec3::UnitZ(), -2.5}};
   VoxelMapConfig cfg = baseConfig();
   cfg.eviction_slack = 0.5;
   VoxelMap map(cfg);
   std::mt19937 rng(6);
-  testing::ScanPattern pattern;
-  pattern.columns = 360;
   const double radius = 10.0, half_diagonal = 0.5 * std::sqrt(3.0) * cfg.voxel_size + 1e-9;
   int sweeps_that_evicted = 0, calls_beyond_radius = 0;
   for (int step = 0; step < 30; ++step) {
     const Pose T{Mat3::Identity(), Vec3(1.0 * step, 0.0, 0.0)};
     // A range a little beyond the radius: each scan reaches past it, but not past the slack.
-    map.insertScan(testing::sweep(corridor, pattern, testing::staticPose(T), 0.0, 0.02, &rng, 12.0).points, T);
+    map.insertScan(corridorScan(T, rng, 12.0), T);
     const std::size_t removed = map.removeFarFrom(T.t, radius);
     double farthest = 0.0;
     for (const Plane& pl : map.planes()) farthest = std::max(farthest, (pl.center - T.t).norm());
