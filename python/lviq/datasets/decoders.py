@@ -58,7 +58,9 @@ class JointMatcher:
         self.report = report
         self._index_cache: dict = {}
 
-    def _index(self, names: tuple) -> np.ndarray:
+    def _index(self, names: tuple) -> tuple:
+        """(gather index into the message's arrays, arrays' least length, any joint missing),
+        worked out once per name list: index -1 is a model joint the message lacks."""
         if names not in self._index_cache:
             where = {self.aliases.get(n, n): i for i, n in enumerate(names)}
             idx = np.array([where.get(j, -1) for j in self.model], dtype=np.int64)
@@ -69,17 +71,20 @@ class JointMatcher:
             if missing:
                 self.report.warn(f"joint states lack {len(missing)} of the model's {len(self.model)} joints "
                                  f"({', '.join(missing)}); present: {', '.join(names)}")
-            self._index_cache[names] = idx
+            self._index_cache[names] = (idx, int(idx.max(initial=-1)) + 1, bool(missing))
         return self._index_cache[names]
 
-    def _pick(self, values, idx: np.ndarray) -> Optional[np.ndarray]:
+    @staticmethod
+    def _pick(values, index: tuple) -> Optional[np.ndarray]:
+        """The model's joints out of one of a message's arrays (NaN for a missing joint); None
+        when the array is empty or too short for the names."""
+        idx, needed, missing = index
         values = np.asarray(values, dtype=np.float64)
-        if values.size == 0:
+        if values.size == 0 or len(values) < needed:
             return None
-        padded = np.append(values, np.nan)  # index -1 -> NaN
-        if len(values) < idx.max(initial=-1) + 1:
-            return None
-        return padded[np.where(idx < 0, len(values), idx)]
+        if not missing:
+            return values[idx]
+        return np.append(values, np.nan)[np.where(idx < 0, len(values), idx)]
 
     def decode(self, msg, t: float) -> JointState:
         names = tuple(msg.name)

@@ -46,6 +46,14 @@ def cloud_array(msg) -> np.ndarray:
     return np.ascontiguousarray(rows).view(dtype).reshape(-1)
 
 
+def xyz_of(arr: np.ndarray) -> np.ndarray:
+    """(N, 3) float64 coordinates of a structured point array (one copy, column by column)."""
+    xyz = np.empty((len(arr), 3), dtype=np.float64)
+    for k, name in enumerate("xyz"):
+        xyz[:, k] = arr[name]
+    return xyz
+
+
 @dataclass
 class PointLayout:
     """What the fields of one LiDAR topic mean; fixed at the first non-empty cloud."""
@@ -146,28 +154,34 @@ class PointCloudDecoder:
             self.report.undecodable += 1
             self.report.warn(f"{self.topic}: PointCloud2 without x, y, z fields ({', '.join(names)})")
             return None
-        xyz = np.column_stack([arr["x"], arr["y"], arr["z"]]).astype(np.float64)
+        xyz = xyz_of(arr)
         self._update_period(header_t)
         return self._scan(arr, xyz, header_t, msg.header.frame_id, arr.dtype["x"].name)
 
     def _scan(self, arr, xyz, header_t, frame, xyz_type) -> Optional[LidarScan]:
-        finite = np.all(np.isfinite(xyz), axis=1)
-        zero = finite & ~np.any(xyz, axis=1)
+        # per column: numpy's reductions along a 3-wide axis cost more than the rest of a scan
+        x, y, z = xyz[:, 0], xyz[:, 1], xyz[:, 2]
+        finite = np.isfinite(x) & np.isfinite(y) & np.isfinite(z)
+        zero = finite & (x == 0) & (y == 0) & (z == 0)
         keep = finite & ~zero
-        self.report.dropped_nan_points += int(np.count_nonzero(~finite))
+        kept = int(np.count_nonzero(keep))
+        self.report.dropped_nan_points += len(xyz) - int(np.count_nonzero(finite))
         self.report.dropped_zero_points += int(np.count_nonzero(zero))
-        if not np.any(keep):
+        if kept == 0:
             self.report.empty_scans += 1
             return None
-        arr, xyz = arr[keep], xyz[keep]
+        every = kept == len(xyz)
+        if not every:
+            xyz = xyz[keep]
+        field = (lambda name: arr[name]) if every else (lambda name: arr[name][keep])  # noqa: E731
         if self.layout is None or self.layout.fields != arr.dtype.names:
-            self.layout = detect_layout(arr, header_t, xyz_type)
+            self.layout = detect_layout(arr if every else arr[keep], header_t, xyz_type)
             self.report.point_layouts[self.topic] = self.layout.describe()
         lay = self.layout
-        ring = arr[lay.ring].astype(np.uint16) if lay.ring else None
-        intensity = arr[lay.intensity].astype(np.float32) if lay.intensity else None
+        ring = field(lay.ring).astype(np.uint16) if lay.ring else None
+        intensity = field(lay.intensity).astype(np.float32) if lay.intensity else None
         if lay.time:
-            v = arr[lay.time].astype(np.float64) * lay.unit
+            v = field(lay.time).astype(np.float64) * lay.unit
             abs_t = v if lay.absolute else header_t + v
             t_start = float(abs_t.min())
             times = abs_t - t_start
@@ -192,7 +206,7 @@ class PointCloudDecoder:
             for name in arr.dtype.names:
                 arr[name] = np.fromiter((getattr(p, name) for p in pts), dtype=np.float64, count=len(pts))
         base = msg.timebase * 1e-9 if msg.timebase else stamp_of(msg)
-        xyz = np.column_stack([arr["x"], arr["y"], arr["z"]]).astype(np.float64)
+        xyz = xyz_of(arr)
         if self.layout is None:
             self.layout = PointLayout(arr.dtype.names, "float32", "reflectivity", "line", "offset_time",
                                       1e-9, "ns", False, "start")

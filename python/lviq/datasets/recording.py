@@ -23,6 +23,8 @@ from .roles import assign_roles
 from .source import MessageSource, Skipped
 from .stamps import StampGuard
 
+NEVER = float("-inf")
+
 
 class Recording:
     def __init__(self, path: Path, preset: Optional[Preset], topics: Optional[dict] = None,
@@ -107,14 +109,17 @@ class Recording:
         guards: dict = {}  # topic -> StampGuard
         heap: list = []
         seq = itertools.count()
-        newest, emitted = float("-inf"), float("-inf")
+        newest, emitted = NEVER, NEVER
+        heappush, heappop, window = heapq.heappush, heapq.heappop, self.window
         bar = _Progress(self.source.start, self.source.end) if progress else None
         try:
             others = set(self.source.topics) - set(by_topic) if count_all else ()
             for topic, msgtype, log_t, msg in self.source.messages(set(by_topic), others):
                 if bar:
                     bar.update(log_t)
-                stats = rep.topics.setdefault(topic, TopicStats(msgtype))
+                stats = rep.topics.get(topic)
+                if stats is None:
+                    stats = rep.topics[topic] = TopicStats(msgtype)
                 if isinstance(msg, Skipped):
                     stats.saw(log_t, msg.stamp)
                     continue
@@ -128,32 +133,40 @@ class Recording:
                 if stamp is None or stamp == 0.0:
                     rep.zero_stamps += stamp == 0.0 and role != "tf_static"  # tf_static is stamped 0 by design
                     stamp = log_t
-                if role != "tf_static" and not guards.setdefault(topic, StampGuard(topic, rep)).accept(stamp, log_t):
-                    continue
+                if role != "tf_static":
+                    guard = guards.get(topic)
+                    if guard is None:
+                        guard = guards[topic] = StampGuard(topic, rep)
+                    if not guard.accept(stamp, log_t):
+                        continue
                 try:
                     out = self._decode(role, msgtype, msg, stamp, dec)
                 except (images.ImageError, ValueError, AttributeError, TypeError, IndexError) as exc:
                     rep.undecodable += 1
                     rep.warn(f"{topic}: a {msgtype} could not be decoded ({exc})")
                     continue
-                if role != "tf_static" and stamp < last_stamp.get(topic, float("-inf")):
-                    if stamp < emitted:
-                        rep.dropped_out_of_order += len(out) or 1
-                        continue
-                    rep.reordered += 1
-                last_stamp[topic] = max(stamp, last_stamp.get(topic, float("-inf")))
+                last = last_stamp.get(topic, NEVER)
+                if stamp < last:
+                    if role != "tf_static":
+                        if stamp < emitted:
+                            rep.dropped_out_of_order += len(out) or 1
+                            continue
+                        rep.reordered += 1
+                else:
+                    last_stamp[topic] = stamp
                 for m in out:
                     k = sort_key(m)
                     if k < emitted:
                         rep.dropped_out_of_order += 1
                         continue
-                    heapq.heappush(heap, (k, next(seq), m))
-                    newest = max(newest, k)
-                while heap and heap[0][0] < newest - self.window:
-                    emitted, _, m = heapq.heappop(heap)
+                    heappush(heap, (k, next(seq), m))
+                    if k > newest:
+                        newest = k
+                while heap and heap[0][0] < newest - window:
+                    emitted, _, m = heappop(heap)
                     yield m
             while heap:
-                emitted, _, m = heapq.heappop(heap)
+                emitted, _, m = heappop(heap)
                 yield m
             self._check_counts(set(by_topic) | set(others))
         finally:
