@@ -70,12 +70,14 @@ def test_a_different_definition_is_left_to_rosbags(tmp_path):
 
 
 def test_big_endian_cdr_is_left_to_rosbags():
-    from lviq.datasets.source import _deserialize
+    from lviq.datasets.source import _deserialize, fast_parser
 
     ts = typestore("sqlite3")
     msgtype = "livox_ros_driver2/msg/CustomMsg"
     raw = ts.serialize_cdr(_msg(Msgs(ts), "livox_ros_driver2", 5, "livox"), msgtype, little_endian=False)
     with pytest.raises(ValueError, match="big-endian"):
         livox.parse_custom_msg(raw, cdr=True)
-    msg = _deserialize(raw, msgtype, True, True, ts.deserialize_cdr)
+    fast = fast_parser(ts.fielddefs, msgtype, True)
+    assert fast is not None
+    msg = _deserialize(raw, msgtype, fast, ts.deserialize_cdr)
     assert len(msg.points) == 5 and msg.header.frame_id == "livox"

@@ -10,6 +10,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from .fixed_messages import ImuReading
 from .measurements import GroundTruthPose, ImuSample, JointState
 from .report import ReadReport
 
@@ -36,6 +37,8 @@ def _quat(q) -> np.ndarray:
 
 
 def decode_imu(msg, t: float) -> ImuSample:
+    if isinstance(msg, ImuReading):  # fixed_messages.py: gyro and accel already (3,) arrays
+        return ImuSample(t, msg.angular_velocity, msg.linear_acceleration, msg.header.frame_id)
     return ImuSample(t, _vec(msg.angular_velocity), _vec(msg.linear_acceleration), msg.header.frame_id)
 
 

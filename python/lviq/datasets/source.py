@@ -15,7 +15,7 @@ from typing import Iterator, Optional
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
-from . import livox, salvage
+from . import fixed_messages, livox, salvage
 from .livox import livox_types
 from .report import RecordingError, Truncation
 
@@ -31,13 +31,21 @@ class Skipped:
 SKIPPED = Skipped()
 
 
-def _deserialize(raw, msgtype: str, livox_layout: bool, cdr: bool, deserialize):
-    """A message from its bytes: a Livox CustomMsg of the drivers' layout as one numpy view
-    (livox.py), anything else, or bytes that view cannot take (big-endian CDR, damage), by
-    rosbags."""
-    if livox_layout:
+def fast_parser(fielddefs: dict, msgtype: str, cdr: bool):
+    """raw -> message without rosbags, for the types whose layout is fixed (Livox CustomMsg:
+    livox.py; Imu, JointState: fixed_messages.py) when the recording defines them as usual;
+    None for every other type."""
+    if msgtype in livox.LIVOX_TYPES:
+        return (lambda raw: livox.parse_custom_msg(raw, cdr)) if livox.has_fixed_layout(fielddefs, msgtype) else None
+    return fixed_messages.parser_for(fielddefs, msgtype, cdr)
+
+
+def _deserialize(raw, msgtype: str, fast, deserialize):
+    """A message from its bytes: by its fast parser when it has one, else (or when the parser
+    cannot take the bytes: big-endian CDR, damage) by rosbags."""
+    if fast is not None:
         try:
-            return livox.parse_custom_msg(raw, cdr)
+            return fast(raw)
         except ValueError:
             pass
     return deserialize(raw, msgtype)
@@ -175,8 +183,8 @@ class MessageSource:
             return
         reader = self._reader
         conns = [c for c in reader.connections if c.topic in topics or c.topic in count_only]
-        raw_livox = {c.id for c in conns if c.msgtype in livox.LIVOX_TYPES
-                     and livox.has_fixed_layout(reader.typestore.fielddefs, c.msgtype)}
+        fast = {c.id: fast_parser(reader.typestore.fielddefs, c.msgtype, reader.is2) for c in conns}
+        deserialize = reader.deserialize
         stamped = {c.id for c in conns if c.topic not in topics
                    and _starts_with_header(reader.typestore.fielddefs, c.msgtype)}
         log_t, last_ns, at_last = None, None, {}  # at_last: topic -> messages yielded at last_ns
@@ -191,7 +199,7 @@ class MessageSource:
                     yield conn.topic, conn.msgtype, log_t, SKIPPED if stamp is None else Skipped(stamp)
                     continue
                 try:
-                    msg = _deserialize(raw, conn.msgtype, conn.id in raw_livox, reader.is2, reader.deserialize)
+                    msg = _deserialize(raw, conn.msgtype, fast[conn.id], deserialize)
                 except Exception:  # noqa: BLE001  a message its own definition cannot decode
                     yield conn.topic, conn.msgtype, log_t, None
                     continue
@@ -211,7 +219,7 @@ class MessageSource:
         conns: dict = {}
         broken = salvage.Broken()
         scan = self._scan()
-        store, known = _ts(Stores.ROS1_NOETIC if self.storage == "ros1" else Stores.ROS2_HUMBLE), set()
+        store, known, fast = _ts(Stores.ROS1_NOETIC if self.storage == "ros1" else Stores.ROS2_HUMBLE), set(), {}
         deser = store.deserialize_ros1 if self.storage == "ros1" else store.deserialize_cdr
         last = None
         after_ns, at_after = after[0], dict(after[1])
@@ -234,9 +242,10 @@ class MessageSource:
                     store.register(typs)
                 known.add(c.msgtype)
             last = t * 1e-9
-            fast = c.msgtype in livox.LIVOX_TYPES and livox.has_fixed_layout(store.fielddefs, c.msgtype)
+            if c.msgtype not in fast:
+                fast[c.msgtype] = fast_parser(store.fielddefs, c.msgtype, self.storage != "ros1")
             try:
-                msg = _deserialize(raw, c.msgtype, fast, self.storage != "ros1", deser)
+                msg = _deserialize(raw, c.msgtype, fast[c.msgtype], deser)
             except Exception:  # noqa: BLE001
                 msg = None
             yield c.topic, c.msgtype, last, msg
