@@ -5,22 +5,15 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
-#include <thread>
 
 namespace lviq {
 namespace {
 
 void fail(const std::string& what) { throw std::invalid_argument("VoxelMapConfig: " + what); }
 
-/// Runs body(w) for w in [0, workers): w = 0 on the calling thread, the others on threads.
-template <typename Body>
-void runParallel(int workers, const Body& body) {
-  std::vector<std::thread> threads;
-  threads.reserve(workers > 1 ? workers - 1 : 0);
-  for (int w = 1; w < workers; ++w) threads.emplace_back(body, w);
-  body(0);
-  for (auto& t : threads) t.join();
-}
+// Points per chunk of match(): small enough that a helper descheduled mid-chunk delays the
+// caller little, large enough that taking a chunk costs nothing beside matching it.
+constexpr std::size_t kMatchChunk = 128;
 
 }  // namespace
 
@@ -46,7 +39,9 @@ VoxelMap::VoxelMap(VoxelMapConfig config)
       match_radius_factor2_(config_.match_radius_factor * config_.match_radius_factor),
       shards_(kNumShards),
       dirty_(kNumShards),
-      by_shard_(kNumShards) {}
+      by_shard_(kNumShards),
+      match_pool_(config_.num_threads - 1),
+      insert_pool_(config_.num_threads - 1) {}
 
 VoxelMap::~VoxelMap() {
   try {
@@ -97,9 +92,10 @@ void VoxelMap::addAndRefit() {
   for (std::size_t i = 0; i < input_keys_.size(); ++i) {
     by_shard_[shardOf(input_keys_[i])].push_back(static_cast<std::uint32_t>(i));
   }
-  const int workers = std::min<int>(config_.num_threads, kNumShards);
-  runParallel(workers, [&](int w) {
-    for (std::size_t s = w; s < kNumShards; s += workers) {
+  // Shard by shard, each on whichever worker takes it: a voxel lives in one shard, so each
+  // gets its points in input order and its refit alone, whatever the worker.
+  insert_pool_.run(kNumShards, 1, [&](std::size_t first, std::size_t last) {
+    for (std::size_t s = first; s < last; ++s) {
       Shard& shard = shards_[s];
       for (std::uint32_t i : by_shard_[s]) {
         auto& slot = shard[input_keys_[i]];
@@ -110,8 +106,8 @@ void VoxelMap::addAndRefit() {
           dirty_[s].push_back(&voxel);
         }
       }
+      refitShard(s);
     }
-    refitBatch(w, workers);
   });
 }
 
@@ -125,13 +121,11 @@ void VoxelMap::insertScan(const std::vector<Vec3>& points_lidar, const Pose& T_w
   insert(std::move(points), std::move(covs));
 }
 
-void VoxelMap::refitBatch(std::size_t first_shard, std::size_t stride) {
-  for (std::size_t s = first_shard; s < kNumShards; s += stride) {
-    for (Voxel* voxel : dirty_[s]) {
-      voxel->tree.refit(config_);
-      voxel->pending.clear();
-      voxel->tree.collectPlanes(voxel->pending);
-    }
+void VoxelMap::refitShard(std::size_t s) {
+  for (Voxel* voxel : dirty_[s]) {
+    voxel->tree.refit(config_);
+    voxel->pending.clear();
+    voxel->tree.collectPlanes(voxel->pending);
   }
 }
 
@@ -238,9 +232,8 @@ std::vector<PlaneMatch> VoxelMap::match(const std::vector<Vec3>& points, const s
                                 std::to_string(covs.size()) + " covariances");
   }
   std::vector<PlaneMatch> out(points.size());
-  const int workers = static_cast<int>(std::min<std::size_t>(config_.num_threads, 1 + points.size() / 512));
-  runParallel(workers, [&](int w) {
-    const std::size_t begin = points.size() * w / workers, end = points.size() * (w + 1) / workers;
+  // Each point's match is its own (published planes only): the same whoever computes it.
+  match_pool_.run(points.size(), kMatchChunk, [&](std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) out[i] = matchOne(points[i], covs[i]);
   });
   return out;

@@ -5,8 +5,8 @@
 // Concurrency (paper Fig. 5 and Sec. III-C-1): with background_refit, insert() only checks
 // its input and hands it to one background job, which adds the points to the voxels and
 // refits their planes; the caller goes on (the estimator preprocesses the next scan meanwhile).
-// The voxels live in a fixed number of shards and each worker of that job owns the shards
-// s ≡ w (mod threads), so a scan is inserted in parallel by spatial division without a lock
+// The voxels live in a fixed number of shards and the job's workers take whole shards from a
+// counter (ChunkPool), so a scan is inserted in parallel by spatial division without a lock
 // per voxel. Matching reads only the *published* planes, a separate index that changes only
 // inside insert(), waitForBackgroundWork() and removeFarFrom(), all on the caller's thread: a
 // job still running never shows a half-inserted voxel or a half-updated plane, and the same
@@ -21,6 +21,7 @@
 
 #include "lviq/lidar/deskew.hpp"
 #include "lviq/voxelmap/background_worker.hpp"
+#include "lviq/voxelmap/chunk_pool.hpp"
 #include "lviq/voxelmap/voxel_key.hpp"
 #include "lviq/voxelmap/voxel_octree.hpp"
 
@@ -51,7 +52,7 @@ class VoxelMap {
   /// The most probable plane for a world point among its voxel's planes (then, if none fits,
   /// the neighbouring voxel on each side the point lies close to), as in VoxelMap.
   PlaneMatch match(const Vec3& point_world, const Mat3& cov_world) const;
-  /// match() for many points, split across config.num_threads.
+  /// match() for many points, in chunks shared by the caller and config.num_threads − 1 helpers.
   std::vector<PlaneMatch> match(const std::vector<Vec3>& points_world, const std::vector<Mat3>& covs_world) const;
 
   /// Waits for the refit in flight and publishes its planes.
@@ -82,7 +83,7 @@ class VoxelMap {
 
   std::size_t shardOf(const VoxelKey& key) const;
   void addAndRefit();  ///< the job: input_ into the voxels, then their refits
-  void refitBatch(std::size_t first_shard, std::size_t stride);
+  void refitShard(std::size_t s);
   void publish();
   void bestInVoxel(const VoxelKey& key, const Vec3& p, const Mat3& cov, PlaneMatch& best, double& best_prob) const;
   PlaneMatch matchOne(const Vec3& point_world, const Mat3& cov_world) const;
@@ -105,7 +106,9 @@ class VoxelMap {
   std::vector<Mat3> input_covs_;
   std::vector<VoxelKey> input_keys_;
   std::vector<std::vector<std::uint32_t>> by_shard_;
-  mutable BackgroundWorker background_;        ///< waited for by const readers of the voxels
+  mutable ChunkPool match_pool_;               ///< match()'s helpers
+  ChunkPool insert_pool_;                      ///< the job's helpers (a pool of its own: match may run meanwhile)
+  mutable BackgroundWorker background_;        ///< waited for by const readers of the voxels; destroyed first
 };
 
 }  // namespace lviq
