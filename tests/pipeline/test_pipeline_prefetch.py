@@ -40,3 +40,18 @@ def test_close_stops_the_worker_and_closes_the_source():
     assert [next(it) for _ in range(3)] == [0, 1, 2]
     it.close()
     assert closed.is_set() and not it._thread.is_alive()
+
+
+@pytest.mark.parametrize("n", [0, 31, 32, 33, 100])
+def test_batches_hand_on_every_item_then_the_error(n):
+    def source():
+        yield from range(n)
+        raise ValueError("truncated")
+
+    it = Prefetch(source(), batch=32)
+    got = []
+    with pytest.raises(ValueError, match="truncated"):
+        for x in it:
+            got.append(x)
+    assert got == list(range(n))
+    assert list(it) == []  # and then it is over

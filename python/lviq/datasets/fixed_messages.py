@@ -23,7 +23,7 @@ from rosbags.typesys import Stores, get_typestore
 
 IMU, JOINT_STATE = "sensor_msgs/msg/Imu", "sensor_msgs/msg/JointState"
 _IMU_TAIL = struct.Struct("<37d")  # orientation, its covariance, gyro, its covariance, accel, its covariance
-_U32 = struct.Struct("<I")
+_U32, _TIME = struct.Struct("<I"), struct.Struct("<iI")
 
 
 @dataclass
@@ -91,67 +91,66 @@ def parser_for(fielddefs: dict, msgtype: str, cdr: bool) -> Optional[Callable]:
     return lambda raw: parse(raw, cdr)
 
 
-class _Cursor:
-    """Reads a message body front to back, aligning as CDR does (relative to the body)."""
+def _body(raw, cdr: bool) -> memoryview:
+    """The bytes after CDR's encapsulation header (which must say little-endian), or ROS 1's."""
+    buf = memoryview(raw).cast("B")
+    if not cdr:
+        return buf
+    if len(buf) < 4 or buf[0] != 0 or buf[1] != 1:
+        raise ValueError("not little-endian CDR")
+    return buf[4:]
 
-    def __init__(self, raw, cdr: bool):
-        buf = memoryview(raw).cast("B")
-        if cdr and (len(buf) < 4 or buf[0] != 0 or buf[1] != 1):
-            raise ValueError("not little-endian CDR")
-        self.buf, self.cdr = (buf[4:], True) if cdr else (buf, False)
-        self.pos = 0
 
-    def align(self, n: int) -> None:
-        if self.cdr:
-            self.pos = (self.pos + n - 1) & -n
+# CDR aligns each value to its size, counted from the start of the body; ROS 1 packs.
+def _string(buf: memoryview, pos: int, cdr: bool) -> tuple:
+    """(a string's bytes, the position after it); CDR's terminating NUL must be there."""
+    if cdr:
+        pos = (pos + 3) & -4
+    (n,) = _U32.unpack_from(buf, pos)
+    start, end = pos + 4, pos + 4 + n
+    if end > len(buf) or (cdr and (n < 1 or buf[end - 1] != 0)):
+        raise ValueError("bad string")
+    return bytes(buf[start:end - 1 if cdr else end]), end
 
-    def u32(self) -> int:
-        self.align(4)
-        (v,) = _U32.unpack_from(self.buf, self.pos)
-        self.pos += 4
-        return v
 
-    def raw_string(self) -> bytes:
-        """A string's bytes (without CDR's terminating NUL, which must be there)."""
-        n = self.u32()
-        start, end = self.pos, self.pos + n
-        if end > len(self.buf) or (self.cdr and (n < 1 or self.buf[end - 1] != 0)):
-            raise ValueError("bad string")
-        self.pos = end
-        return bytes(self.buf[start:end - 1 if self.cdr else end])
+def _header(buf: memoryview, cdr: bool) -> tuple:
+    if cdr:
+        sec, nanosec = _TIME.unpack_from(buf, 0)
+        frame, pos = _string(buf, 8, cdr)
+    else:  # after a uint32 seq
+        sec, nanosec = _TIME.unpack_from(buf, 4)
+        frame, pos = _string(buf, 12, cdr)
+    return Header(Stamp(sec, nanosec), frame.decode()), pos
 
-    def header(self) -> Header:
-        if not self.cdr:
-            self.u32()  # seq
-        sec, nanosec = struct.unpack_from("<iI", self.buf, self.pos)
-        self.pos += 8
-        return Header(Stamp(sec, nanosec), self.raw_string().decode())
 
-    def float64s(self) -> np.ndarray:
-        n = self.u32()
-        if n:
-            self.align(8)
-        if self.pos + 8 * n > len(self.buf):
-            raise ValueError("float64 sequence past the end")
-        v = np.frombuffer(self.buf, dtype=np.float64, count=n, offset=self.pos)
-        self.pos += 8 * n
-        return v
+def _float64s(buf: memoryview, pos: int, cdr: bool) -> tuple:
+    """(a float64[] as a view of the bytes, the position after it)."""
+    if cdr:
+        pos = (pos + 3) & -4
+    (n,) = _U32.unpack_from(buf, pos)
+    pos += 4
+    if n and cdr:
+        pos = (pos + 7) & -8
+    if pos + 8 * n > len(buf):
+        raise ValueError("float64 sequence past the end")
+    return np.frombuffer(buf, dtype=np.float64, count=n, offset=pos), pos + 8 * n
 
-    def done(self) -> None:
-        """rosbags' own size checks: ROS 1 exact; CDR at most 3 bytes of padding after."""
-        left = len(self.buf) - self.pos
-        if left > 3 or (left != 0 and not self.cdr):
-            raise ValueError("message size mismatch")
+
+def _check_size(buf: memoryview, pos: int, cdr: bool) -> None:
+    """rosbags' own size checks: ROS 1 exact; CDR at most 3 bytes of padding after."""
+    left = len(buf) - pos
+    if left > 3 or (left != 0 and not cdr):
+        raise ValueError("message size mismatch")
 
 
 def parse_imu(raw, cdr: bool) -> ImuReading:
     try:
-        c = _Cursor(raw, cdr)
-        header = c.header()
-        c.align(8)
-        v = _IMU_TAIL.unpack_from(c.buf, c.pos)
-        c.pos += _IMU_TAIL.size
-        c.done()
+        buf = _body(raw, cdr)
+        header, pos = _header(buf, cdr)
+        if cdr:
+            pos = (pos + 7) & -8
+        v = _IMU_TAIL.unpack_from(buf, pos)
+        _check_size(buf, pos + _IMU_TAIL.size, cdr)
     except struct.error as exc:
         raise ValueError(f"Imu too short: {exc}") from None
     return ImuReading(header, np.array(v[13:16]), np.array(v[25:28]))
@@ -164,24 +163,31 @@ class _NameList:
     last: tuple = (-1, b"", ())
 
 
-def _names(c: _Cursor) -> tuple:
-    start = c.pos
+def _names(buf: memoryview, start: int, cdr: bool) -> tuple:
     phase, key, names = _NameList.last
-    if start % 4 == phase and c.buf[start:start + len(key)] == key:
-        c.pos = start + len(key)
-        return names
-    names = tuple(c.raw_string().decode() for _ in range(c.u32()))
-    _NameList.last = (start % 4, bytes(c.buf[start:c.pos]), names)
-    return names
+    if start % 4 == phase and buf[start:start + len(key)] == key:
+        return names, start + len(key)
+    pos = (start + 3) & -4 if cdr else start
+    (n,) = _U32.unpack_from(buf, pos)
+    pos += 4
+    out = []
+    for _ in range(n):
+        name, pos = _string(buf, pos, cdr)
+        out.append(name.decode())
+    names = tuple(out)
+    _NameList.last = (start % 4, bytes(buf[start:pos]), names)
+    return names, pos
 
 
 def parse_joint_state(raw, cdr: bool) -> JointReading:
     try:
-        c = _Cursor(raw, cdr)
-        header = c.header()
-        name = _names(c)
-        position, velocity, effort = c.float64s(), c.float64s(), c.float64s()
-        c.done()
+        buf = _body(raw, cdr)
+        header, pos = _header(buf, cdr)
+        name, pos = _names(buf, pos, cdr)
+        position, pos = _float64s(buf, pos, cdr)
+        velocity, pos = _float64s(buf, pos, cdr)
+        effort, pos = _float64s(buf, pos, cdr)
+        _check_size(buf, pos, cdr)
     except struct.error as exc:
         raise ValueError(f"JointState too short: {exc}") from None
     return JointReading(header, name, position, velocity, effort)

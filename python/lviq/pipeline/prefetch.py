@@ -12,13 +12,18 @@ _DONE = object()
 
 
 class Prefetch:
-    """Iterate `source` on a worker thread, `depth` items ahead. Exceptions raised by the
-    source are re-raised by the consumer; `close()` stops the worker (also on Ctrl-C)."""
+    """Iterate `source` on a worker thread, `depth` items ahead, handed over in batches of
+    `batch` (a queue hand-over costs ~5 us of CPU, more than many a measurement's decoding).
+    Exceptions raised by the source are re-raised by the consumer after the items read before
+    them; `close()` stops the worker (also on Ctrl-C)."""
 
-    def __init__(self, source: Iterator, depth: int = 256):
+    def __init__(self, source: Iterator, depth: int = 256, batch: int = 32):
         self._source = source
-        self._queue: queue.Queue = queue.Queue(maxsize=depth)
+        self._batch = max(1, min(batch, depth))
+        self._queue: queue.Queue = queue.Queue(maxsize=max(1, depth // self._batch))
         self._stop = threading.Event()
+        self._current: Iterator = iter(())
+        self._end = None  # after the current batch: None (more), _DONE, or the source's exception
         self._thread = threading.Thread(target=self._work, name="lviq-reader", daemon=True)
         self._thread.start()
 
@@ -32,13 +37,17 @@ class Prefetch:
         return False
 
     def _work(self) -> None:
+        batch: list = []
         try:
             for item in self._source:
-                if not self._put((item, None)):
-                    return
-            self._put((_DONE, None))
+                batch.append(item)
+                if len(batch) >= self._batch:
+                    if not self._put((batch, None)):
+                        return
+                    batch = []
+            self._put((batch, _DONE))
         except BaseException as exc:  # handed to the consumer, raised there
-            self._put((_DONE, exc))
+            self._put((batch, exc))
         finally:
             close = getattr(self._source, "close", None)
             if close is not None:
@@ -48,11 +57,17 @@ class Prefetch:
         return self
 
     def __next__(self):
-        item, exc = self._queue.get()
-        if exc is not None:
-            raise exc
-        if item is _DONE:
-            raise StopIteration
+        item = next(self._current, _DONE)
+        while item is _DONE:
+            end = self._end
+            if end is _DONE:
+                raise StopIteration
+            if end is not None:
+                self._end = _DONE
+                raise end
+            batch, self._end = self._queue.get()
+            self._current = iter(batch)
+            item = next(self._current, _DONE)
         return item
 
     def close(self) -> None:
