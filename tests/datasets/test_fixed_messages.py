@@ -21,7 +21,9 @@ STORES = {"ros1": "ros1", "cdr": "sqlite3"}
 def _serde(storage):
     ts = typestore(STORES[storage])
     cdr = storage == "cdr"
-    return ts, cdr, (ts.serialize_cdr if cdr else ts.serialize_ros1), (ts.deserialize_cdr if cdr else ts.deserialize_ros1)
+    if cdr:
+        return ts, cdr, ts.serialize_cdr, ts.deserialize_cdr
+    return ts, cdr, ts.serialize_ros1, ts.deserialize_ros1
 
 
 def _same_header(got, ref):

@@ -1,5 +1,6 @@
 """Reading cost: CPU seconds of lviq.datasets per second of recording, per mode, and the
-realtime factor of `lviq run`, for the working tree and (with --baseline) an earlier commit.
+realtime factor of `lviq run`, for the working tree (or --revision) and (with --baseline) an
+earlier commit.
 
 Each measurement runs in a fresh child process over a copy of a `python/lviq` tree (the working
 tree's, and `git archive REV`'s for the baseline) holding one copy of the built `lviq._core`, so
@@ -8,7 +9,7 @@ both sides use the same core even if the build is replaced meanwhile. The sides 
 reads (ground truth included, as `lviq run` does) and stops after `--seconds` of recording.
 
     python -m lviq.bench.reading [--recording ~/.cache/lviq/sim/campus_trot] [--modes liko,full]
-        [--seconds 40] [--repeats 3] [--baseline REV] [--run-mode liko] [--check RECORDING]
+        [--seconds 40] [--repeats 3] [--baseline REV] [--revision REV] [--run-mode liko] [--check RECORDING]
 
 `--check` first hashes every measurement (and the read report) of a whole read of RECORDING on
 each side and stops, exit 1, if the hashes differ: a faster reader must decode the same stream.
@@ -150,6 +151,7 @@ def main(argv=None) -> int:
     parser.add_argument("--seconds", type=float, default=40.0)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--baseline", default=None, help="a git revision to compare with")
+    parser.add_argument("--revision", default=None, help="the git revision measured (default: the working tree)")
     parser.add_argument("--run-mode", default=None, help="also time `lviq run` in this mode (whole recording)")
     parser.add_argument("--check", type=Path, action="append", default=[],
                         help="a recording whose whole decoded stream must hash the same on every side (repeatable)")
@@ -159,7 +161,7 @@ def main(argv=None) -> int:
     modes = [m for m in args.modes.split(",") if m]
     with tempfile.TemporaryDirectory(prefix="lviq-bench-reading-") as tmp:
         core = _core_file()
-        sides = {"working tree": _tree(Path(tmp) / "now", None, core)}
+        sides = {args.revision or "working tree": _tree(Path(tmp) / "now", args.revision, core)}
         if args.baseline:
             sides = {args.baseline: _tree(Path(tmp) / "base", args.baseline, core), **sides}
         same = True
