@@ -95,15 +95,8 @@ TEST(LidarPreprocessor, DownsamplingKeepsOneMeasuredPointPerVoxelWhateverTheOrde
   }
 }
 
-TEST(LidarPreprocessor, DownsampleIndicesEqualAReferenceWithTiesToTheLowestIndex) {
-  // Against a plain ordered-map reference: negative coordinates, exact duplicates (a tie:
-  // the lower index stays) and many points per voxel.
-  std::mt19937 rng(12);
-  std::uniform_real_distribution<double> u(-7.0, 7.0);
-  std::vector<Vec3> points;
-  for (int i = 0; i < 5000; ++i) points.push_back(Vec3(u(rng), u(rng), 0.3 * u(rng)));
-  for (int i = 0; i < 500; ++i) points.push_back(points[static_cast<std::size_t>(i) * 7]);
-  const double size = 0.5;
+// A plain ordered-map reference of voxelDownsampleIndices.
+std::vector<std::size_t> referenceDownsample(const std::vector<Vec3>& points, double size) {
   std::map<VoxelKey, std::size_t> best;
   for (std::size_t i = 0; i < points.size(); ++i) {
     const VoxelKey k = VoxelKey::of(points[i], size);
@@ -115,7 +108,27 @@ TEST(LidarPreprocessor, DownsampleIndicesEqualAReferenceWithTiesToTheLowestIndex
   std::vector<std::size_t> expected;
   for (const auto& [k, i] : best) expected.push_back(i);
   std::sort(expected.begin(), expected.end());
-  EXPECT_EQ(voxelDownsampleIndices(points, size), expected);
+  return expected;
+}
+
+TEST(LidarPreprocessor, DownsampleIndicesEqualAReferenceWithTiesToTheLowestIndex) {
+  // Negative coordinates, exact duplicates (a tie: the lower index stays), many points per
+  // voxel, more voxels than the table first holds; then runs of consecutive points in one
+  // voxel and back, as a scan's neighbouring returns (the filter's last-slot shortcut).
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<double> u(-7.0, 7.0), jitter(-0.08, 0.08);
+  std::vector<Vec3> points;
+  for (int i = 0; i < 5000; ++i) points.push_back(Vec3(u(rng), u(rng), 0.3 * u(rng)));
+  for (int i = 0; i < 500; ++i) points.push_back(points[static_cast<std::size_t>(i) * 7]);
+  const double size = 0.5;
+  EXPECT_EQ(voxelDownsampleIndices(points, size), referenceDownsample(points, size));
+  std::vector<Vec3> runs;
+  for (int i = 0; i < 3000; ++i) {
+    const Vec3 base = points[static_cast<std::size_t>(i) % 40];
+    for (int k = 0; k < 1 + i % 5; ++k) runs.push_back(base + Vec3(jitter(rng), jitter(rng), jitter(rng)));
+    if (i % 3 == 0) runs.push_back(base);  // an exact repeat right after its neighbours
+  }
+  EXPECT_EQ(voxelDownsampleIndices(runs, size), referenceDownsample(runs, size));
   EXPECT_EQ(voxelDownsampleIndices(points, 0.0).size(), points.size());
   EXPECT_TRUE(voxelDownsampleIndices({}, size).empty());
 }

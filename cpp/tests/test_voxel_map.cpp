@@ -301,6 +301,21 @@ TEST(VoxelMap, EvictionSlackBoundsTheMapAndASweepCutsItToTheRadius) {
   EXPECT_THROW(VoxelMap{cfg}, std::invalid_argument);
 }
 
+TEST(VoxelMap, KeysCutSpaceAsStdFloor) {
+  // The map and the downsampling filter share VoxelKey::of; its floor must be std::floor's.
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> u(-3e5, 3e5);
+  std::vector<double> qs = {0.0, -0.0, 1.0, -1.0, 0.5, -0.5, 1e-300, -1e-300, 2147483647.0, -2147483648.0};
+  for (double n = -5.0; n <= 5.0; n += 1.0) {
+    qs.push_back(std::nextafter(n, -10.0));
+    qs.push_back(std::nextafter(n, 10.0));
+  }
+  for (int i = 0; i < 10000; ++i) qs.push_back(u(rng));
+  for (double q : qs) ASSERT_EQ(VoxelKey::floorOf(q), static_cast<std::int32_t>(std::floor(q))) << q;
+  const VoxelKey k = VoxelKey::of(Vec3(-0.25, 0.75, -1.5), 0.5);
+  EXPECT_EQ(k, (VoxelKey{-1, 1, -3}));
+}
+
 TEST(VoxelMap, RejectsBadInput) {
   VoxelMapConfig cfg = baseConfig();
   cfg.voxel_size = 0.0;

@@ -35,9 +35,8 @@ std::vector<std::size_t> voxelDownsampleIndices(const std::vector<Vec3>& points,
     for (std::size_t i = 0; i < points.size(); ++i) kept[i] = i;
     return kept;
   }
-  // An open-addressing table (linear probing, at most half full, grown as voxels appear) of
-  // voxel -> the best point so far: a few allocations per scan instead of a node per voxel,
-  // and a table sized by the voxels (a scan has several points per voxel) stays in cache.
+  // An open-addressing table (linear probing, at most half full, grown if voxels fill it) of
+  // voxel -> the best point so far: a few allocations per scan instead of a node per voxel.
   constexpr std::uint32_t kEmpty = std::numeric_limits<std::uint32_t>::max();
   if (points.size() >= kEmpty) throw std::invalid_argument("voxelDownsampleIndices: too many points");
   struct Slot {
@@ -45,7 +44,10 @@ std::vector<std::size_t> voxelDownsampleIndices(const std::vector<Vec3>& points,
     std::uint32_t index = kEmpty;
     double dist2 = 0.0;
   };
-  std::vector<Slot> table(1024);
+  // Sized for a voxel per two points (scans hold more), so growing is rare.
+  std::size_t capacity = 1024;
+  while (capacity < points.size() / 2) capacity *= 2;
+  std::vector<Slot> table(capacity);
   std::size_t used = 0;
   const auto slotOf = [](std::vector<Slot>& t, const VoxelKey& key) -> Slot& {
     const std::size_t mask = t.size() - 1;
@@ -53,23 +55,27 @@ std::vector<std::size_t> voxelDownsampleIndices(const std::vector<Vec3>& points,
     while (t[h].index != kEmpty && t[h].key != key) h = (h + 1) & mask;
     return t[h];
   };
+  // Consecutive returns of a scan often share a voxel: the last slot is tried before the hash.
+  Slot* last = nullptr;
   for (std::size_t i = 0; i < points.size(); ++i) {
     const VoxelKey key = VoxelKey::of(points[i], voxel_size);
     const double d2 = (points[i] - key.center(voxel_size)).squaredNorm();
-    Slot& slot = slotOf(table, key);
-    if (slot.index == kEmpty) {
-      slot = {key, static_cast<std::uint32_t>(i), d2};
+    Slot* slot = last != nullptr && last->key == key ? last : &slotOf(table, key);
+    last = slot;
+    if (slot->index == kEmpty) {
+      *slot = {key, static_cast<std::uint32_t>(i), d2};
       if (2 * ++used > table.size()) {
         std::vector<Slot> bigger(2 * table.size());
         for (const Slot& s : table) {
           if (s.index != kEmpty) slotOf(bigger, s.key) = s;
         }
         table.swap(bigger);
+        last = nullptr;
       }
-    } else if (d2 < slot.dist2) {
+    } else if (d2 < slot->dist2) {
       // Strictly nearer wins, so ties keep the lower index whatever the table order.
-      slot.index = static_cast<std::uint32_t>(i);
-      slot.dist2 = d2;
+      slot->index = static_cast<std::uint32_t>(i);
+      slot->dist2 = d2;
     }
   }
   std::vector<char> keep(points.size(), 0);

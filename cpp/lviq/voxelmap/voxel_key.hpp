@@ -13,9 +13,13 @@ struct VoxelKey {
   std::int32_t x = 0, y = 0, z = 0;
 
   static VoxelKey of(const Vec3& p, double voxel_size) {
-    return {static_cast<std::int32_t>(std::floor(p.x() / voxel_size)),
-            static_cast<std::int32_t>(std::floor(p.y() / voxel_size)),
-            static_cast<std::int32_t>(std::floor(p.z() / voxel_size))};
+    return {floorOf(p.x() / voxel_size), floorOf(p.y() / voxel_size), floorOf(p.z() / voxel_size)};
+  }
+  /// ⌊q⌋ for |q| < 2³¹: truncation, one down for a negative non-integer. The same value as
+  /// std::floor, without its call or its emulation (x86-64 baseline has no SSE4.1 round).
+  static std::int32_t floorOf(double q) {
+    const auto t = static_cast<std::int32_t>(q);
+    return q < static_cast<double>(t) ? t - 1 : t;
   }
   Vec3 center(double voxel_size) const { return (Vec3(x, y, z) + Vec3::Constant(0.5)) * voxel_size; }
   bool operator==(const VoxelKey& o) const { return x == o.x && y == o.y && z == o.z; }
