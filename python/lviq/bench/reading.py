@@ -5,8 +5,9 @@ earlier commit.
 Each measurement runs in a fresh child process over a copy of a `python/lviq` tree (the working
 tree's, and `git archive REV`'s for the baseline) holding one copy of the built `lviq._core`, so
 both sides use the same core even if the build is replaced meanwhile. The sides alternate,
-`--repeats` times; the medians are printed. A read goes through the topics the mode's pipeline
-reads (ground truth included, as `lviq run` does) and stops after `--seconds` of recording.
+`--repeats` times; the medians are printed. A read goes through the topics `lviq run` reads in
+that mode (the ground-truth topic only without a ground-truth file beside the recording) and
+stops after `--seconds` of recording.
 
     python -m lviq.bench.reading [--recording ~/.cache/lviq/sim/campus_trot] [--modes liko,full]
         [--seconds 40] [--repeats 3] [--baseline REV] [--revision REV] [--run-mode liko] [--check RECORDING]
@@ -43,9 +44,13 @@ import json, time
 from pathlib import Path
 import lviq.datasets as ds
 from lviq.pipeline import Pipeline, build_config
+from lviq.pipeline.outputs import ground_truth_beside
 rec = Path({recording!r})
 cfg, _ = build_config(rec, mode={mode!r}, overrides=(), options={{}})
-r = ds.open(rec, preset=cfg.preset, topics=Pipeline(cfg).unused_topics())
+topics = Pipeline(cfg).unused_topics()
+if ground_truth_beside(rec) is not None:  # lviq run reads that file, not the topic
+    topics["ground_truth"] = None
+r = ds.open(rec, preset=cfg.preset, topics=topics)
 n, t0, t1 = 0, None, None
 c0 = time.process_time()
 for m in r.messages():
