@@ -4,6 +4,7 @@ i.e. interpreter, reader and estimator together) and runs do not share caches or
 
     run = run_mode_in_child(recording_dir, "liko")       # ModeRun: trajectory, health, timings, RSS
     run = run_mode(recording_dir, "legs")                # the same, in this process (tests)
+    run = run_mode_from_memory_in_child(recording_dir, "liko")  # the core without the reader beside it
     row, rss_mb, cpu_s = run_kiss_icp_in_child(recording_dir, gt_path)
 
 Used by `lviq.bench.liko` and `lviq.bench.legs_slip`.
@@ -20,6 +21,7 @@ from typing import Dict, List, Optional, Tuple
 import numpy as np
 
 RSS_SAMPLE_EVERY_S = 1.0  # recording seconds between RSS samples
+MEMORY_WINDOW_S = 10.0    # recording seconds run_mode_from_memory reads before feeding them
 
 
 @dataclass
@@ -136,6 +138,61 @@ def run_mode(recording_dir, mode: str, max_seconds: Optional[float] = None, over
                    result.problems(), cpu)
 
 
+def run_mode_from_memory(recording_dir, mode: str, max_seconds: Optional[float] = None,
+                         overrides: Tuple[str, ...] = (), window_s: float = MEMORY_WINDOW_S) -> ModeRun:
+    """As run_mode, but the reader does not run beside the core: the recording is read
+    `window_s` seconds at a time into memory, then those measurements are fed to
+    `Pipeline.process`, and so on. Same measurements in the same order, so the same estimate;
+    the core's per-scan times are then those of a machine whose cores it does not share with
+    the reader (as when the measurements arrive from a live driver in another process).
+    wall_seconds and cpu_seconds count the feeding only."""
+    import time
+
+    import lviq.datasets as ds
+    from lviq.pipeline import Pipeline, build_config
+    from lviq.pipeline.result import RunResult
+
+    recording = Path(recording_dir) / "recording.mcap"
+    config, _ = build_config(recording, mode=mode, overrides=overrides, options={"max_seconds": max_seconds})
+    pipe = Pipeline(config)
+    opened = ds.open(recording, preset=config.preset, topics=pipe.unused_topics() | {"ground_truth": None})
+    messages, window, first_t, stopped_by = opened.messages(), [], None, None
+    wall = cpu = 0.0
+
+    def feed():
+        nonlocal wall, cpu
+        w0, c0 = time.perf_counter(), _cpu_seconds()
+        for m in window:
+            pipe.process(m)
+        wall += time.perf_counter() - w0
+        cpu += _cpu_seconds() - c0
+        window.clear()
+
+    try:
+        for m in messages:
+            if first_t is None:
+                first_t = m.t
+            if max_seconds is not None and m.t - first_t > max_seconds:
+                stopped_by = f"--max-seconds {max_seconds:g}"
+                break
+            if window and m.t - window[0].t > window_s:
+                feed()
+            window.append(m)
+        feed()
+    finally:
+        opened.close()
+    w0, c0 = time.perf_counter(), _cpu_seconds()
+    pipe.finish()
+    wall += time.perf_counter() - w0
+    cpu += _cpu_seconds() - c0
+    result = RunResult.collect(pipe, opened.report, wall, stopped_by, getattr(opened, "duration", None))
+    traj = result.trajectory
+    return ModeRun(mode, traj.stamps, traj.positions, traj.quaternions,
+                   np.array([e.t for e in result.estimates]), [str(e.module) for e in result.estimates],
+                   _health_arrays(result.estimates), result.timings, result.wall_seconds,
+                   result.recording_seconds, _peak_rss_mb(), problems=result.problems(), cpu_seconds=cpu)
+
+
 def _kiss_child(recording_dir: str, gt_path: str, max_seconds: Optional[float]):
     from lviq.bench.table import run_kiss_icp
     from lviq.trajectory import read_tum
@@ -170,6 +227,12 @@ def run_mode_in_child(recording_dir: Path, mode: str, max_seconds: Optional[floa
                       overrides: Tuple[str, ...] = ()) -> ModeRun:
     """Mode `mode` of the real estimator on DIR/recording.mcap in a child process."""
     return _in_child(run_mode, str(recording_dir), mode, max_seconds, tuple(overrides))
+
+
+def run_mode_from_memory_in_child(recording_dir: Path, mode: str, max_seconds: Optional[float] = None,
+                                  overrides: Tuple[str, ...] = ()) -> ModeRun:
+    """run_mode_from_memory in a child process."""
+    return _in_child(run_mode_from_memory, str(recording_dir), mode, max_seconds, tuple(overrides))
 
 
 def run_kiss_icp_in_child(recording_dir: Path, gt_path: Path, max_seconds: Optional[float] = None):

@@ -1,7 +1,9 @@
 """The LIKO figures of issue #6 on the simulator's long recordings, each run in its own process.
 
-campus_trot: time per scan of LIKO (preprocess, update, map insertion) against the 5 ms target
-and KISS-ICP on the same scans (ratios of per-scan time and of ATE), LIKO's ATE as % of the
+campus_trot: time per scan of LIKO (preprocess, update, map insertion) against the 5 ms target in
+two regimes, side by side: through `lviq.Pipeline` as a user runs it (its reader decoding the
+recording on a thread beside the core, on the same cores), and the core fed from memory (the
+recording read 10 s at a time, then fed: no reader competing; the same estimate); KISS-ICP on the same scans (ratios of per-scan time and of ATE), LIKO's ATE as % of the
 path length (target 0.2 %), realtime factors, peak RSS and RSS over the run.
 corridor_trot: LIO vs LIKO ATE, and the degeneracy measure per scan (smallest eigenvalue of the
 LiDAR position information, its direction against the corridor axis) with the error along it.
@@ -23,7 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lviq.bench.child_run import ModeRun, provenance, provenance_line, run_kiss_icp_in_child, run_mode_in_child
+from lviq.bench.child_run import (MEMORY_WINDOW_S, ModeRun, provenance, provenance_line, run_kiss_icp_in_child,
+                                  run_mode_from_memory_in_child, run_mode_in_child)
 from lviq.bench.command import DEFAULT_CACHE, cached_recording
 from lviq.bench.imu_check import imu_consistency
 from lviq.bench.plots import corridor_figure, timing_figure
@@ -83,12 +86,17 @@ def bench_campus(name: str, cache: Path, out: Path, max_seconds) -> dict:
     load = [os.getloadavg()[0]]
     liko = run_mode_in_child(folder, "liko", max_seconds)
     load.append(os.getloadavg()[0])
+    memory = run_mode_from_memory_in_child(folder, "liko", max_seconds)
+    load.append(os.getloadavg()[0])
     kiss, kiss_rss, kiss_cpu = run_kiss_icp_in_child(folder, folder / "groundtruth.tum", max_seconds)
     load.append(os.getloadavg()[0])
     score = _score(liko.trajectory(), gt)
     write_tum(out / f"{name}_liko.tum", liko.trajectory())
     scan = _per_scan_ms(liko)
     timing = {k: _stats(v) for k, v in scan.items()}
+    timing_memory = {k: _stats(v) for k, v in _per_scan_ms(memory).items()}
+    same_estimate = bool(np.array_equal(memory.positions, liko.positions)
+                         and np.array_equal(memory.quaternions, liko.quaternions))
     summary = _mode_summary(liko, score)
     imu = imu_consistency(folder)
     t_turn = first_turn_time(gt)
@@ -107,6 +115,10 @@ def bench_campus(name: str, cache: Path, out: Path, max_seconds) -> dict:
     timing_tracking = {k: _stats(v[tracking]) for k, v in scan.items()} if tracking.any() else None
     kiss_t = kiss.timing_ms.get("kiss_icp_scan")
     result = {"scenario": name, "liko": {**summary, "timing": timing, "timing_while_tracking": timing_tracking,
+                                         "from_memory": {"timing": timing_memory, "window_s": MEMORY_WINDOW_S,
+                                                         "same_estimate": same_estimate,
+                                                         "cpu_seconds": memory.cpu_seconds,
+                                                         "realtime_factor": memory.realtime_factor},
                                          "lost_at_s": None if not lost.size else float(t_lost - liko.estimate_t[0]),
                                          "tracking_m": TRACKING_M, "first_turn_s": t_turn - gt.stamps[0]},
               "imu_check": {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in imu.items()},
@@ -120,6 +132,7 @@ def bench_campus(name: str, cache: Path, out: Path, max_seconds) -> dict:
             "p95_scan_time": timing["scan_total"]["p95_ms"] / kiss_t["p95_ms"],
             "ate": score.ate_rmse_m / kiss.ate_rmse_m}
     result["targets"] = {"median_scan_ms": TARGET_MS, "scan_total_met": timing["scan_total"]["median_ms"] <= TARGET_MS,
+                         "scan_total_met_from_memory": timing_memory["scan_total"]["median_ms"] <= TARGET_MS,
                          "update_met": timing["update"]["median_ms"] <= TARGET_MS,
                          "ate_pct": TARGET_ATE_PCT, "ate_met": summary["ate_pct_of_path"] <= TARGET_ATE_PCT}
     # Where the update's time goes: iterations and points per scan (health of the LiDAR estimates).
@@ -189,25 +202,34 @@ def _markdown(res: dict, command: str, date: str) -> str:
         L, K, T = c["liko"], c["kiss_icp"], c["liko"]["timing"]
         W = L["timing_while_tracking"]
         lost = "never" if L["lost_at_s"] is None else f"{L['lost_at_s']:.1f} s"
-        lines += [f"## {c['scenario']}", "", f"Wall ms per scan, whole run, and over the scans before LIKO first "
-                  f"left the ground truth by {L['tracking_m']} m (at {lost}; alignment on the first "
-                  f"{TRACK_ALIGN_POSES} poses):", "",
-                  "| per scan | median ms | p95 ms | scans | median ms (tracking) | p95 ms (tracking) | scans |",
-                  "|---|---|---|---|---|---|---|"]
+        M = L["from_memory"]["timing"]
+        lines += [f"## {c['scenario']}", "", "Wall ms per scan in two regimes: **pipeline**, `lviq.Pipeline` as a user "
+                  "runs it, its reader decoding the recording on a thread beside the core (same process, same "
+                  f"cores); **from memory**, the core fed measurements read {L['from_memory']['window_s']:g} s at a "
+                  "time into memory beforehand (no reader competing; "
+                  + ("the same estimate" if L["from_memory"]["same_estimate"] else "**a different estimate**")
+                  + f"). Tracking: the pipeline's scans before LIKO first left the ground truth by {L['tracking_m']} m "
+                  f"(at {lost}; alignment on the first {TRACK_ALIGN_POSES} poses).", "",
+                  "| per scan | pipeline median ms | p95 ms | from memory median ms | p95 ms | scans "
+                  "| pipeline median ms (tracking) | p95 ms (tracking) |",
+                  "|---|---|---|---|---|---|---|---|"]
         for key, label in (("preprocess", "preprocess (deskew, downsample, leg windows)"),
                            ("liko_update", "update (eq. 5 iterations)"), ("update", "preprocess + update"),
                            ("map_insert", "map insertion + eviction"), ("scan_total", "LIKO total"),):
             w = W[key] if W else None
-            lines.append(f"| {label} | {T[key]['median_ms']:.2f} | {T[key]['p95_ms']:.2f} | {T[key]['calls']} | "
-                         + (f"{w['median_ms']:.2f} | {w['p95_ms']:.2f} | {w['calls']} |" if w else "- | - | - |"))
+            lines.append(f"| {label} | {T[key]['median_ms']:.2f} | {T[key]['p95_ms']:.2f} | {M[key]['median_ms']:.2f} "
+                         f"| {M[key]['p95_ms']:.2f} | {T[key]['calls']} | "
+                         + (f"{w['median_ms']:.2f} | {w['p95_ms']:.2f} |" if w else "- | - |"))
         if K["timing"]:
             lines.append(f"| KISS-ICP register_frame | {K['timing']['median_ms']:.2f} | {K['timing']['p95_ms']:.2f} "
-                         f"| {K['timing']['calls']} | | | |")
+                         f"| | | {K['timing']['calls']} | | |")
         lines += ["", f"First turn at {L['first_turn_s']:.1f} s. " + _imu_line(c)]
         tg = c["targets"]
-        lines += ["", f"- target ≤ {tg['median_scan_ms']:.0f} ms median per scan: LIKO total "
-                  f"{'met' if tg['scan_total_met'] else 'missed'}, preprocess + update "
-                  f"{'met' if tg['update_met'] else 'missed'}.",
+        met = lambda ok: "met" if ok else "missed"  # noqa: E731
+        lines += ["", f"- target ≤ {tg['median_scan_ms']:.0f} ms median per scan (LIKO total): through the pipeline "
+                  f"{T['scan_total']['median_ms']:.2f} ms, {met(tg['scan_total_met'])}; from memory "
+                  f"{M['scan_total']['median_ms']:.2f} ms, {met(tg['scan_total_met_from_memory'])}. Preprocess + update "
+                  f"through the pipeline {met(tg['update_met'])}.",
                   f"- LIKO ATE RMSE {L['ate_rmse_m']:.4f} m over {L['path_length_m']:.1f} m = "
                   f"{L['ate_pct_of_path']:.3f} % of the path (target ≤ {tg['ate_pct']} %: "
                   f"{'met' if tg['ate_met'] else 'missed'}); KISS-ICP ATE "
@@ -223,11 +245,13 @@ def _markdown(res: dict, command: str, date: str) -> str:
                   f"KISS-ICP {K['peak_rss_mb']:.0f} MB.",
                   f"- CPU time of the run's process (all threads, reading and decoding included; less load-dependent "
                   f"than wall time): LIKO {L['cpu_seconds']:.1f} s = {1e3 * L['cpu_seconds'] / T['scan_total']['calls']:.1f} "
-                  f"ms per scan, KISS-ICP {K['cpu_seconds']:.1f} s = "
+                  f"ms per scan (from memory, feeding only: {L['from_memory']['cpu_seconds']:.1f} s = "
+                  f"{1e3 * L['from_memory']['cpu_seconds'] / max(M['scan_total']['calls'], 1):.1f} ms, realtime "
+                  f"{L['from_memory']['realtime_factor']:.1f}×), KISS-ICP {K['cpu_seconds']:.1f} s = "
                   f"{1e3 * K['cpu_seconds'] / max(K['timing']['calls'] if K['timing'] else 1, 1):.1f} ms per scan.",
                   "- per scan (median): " + ", ".join(f"{k} {v:.0f}" for k, v in L["per_scan"].items()) + ".",
                   f"- load average: {', '.join(f'{x:.2f}' for x in c['load_average_1min'])} (before LIKO, "
-                  "between, after KISS-ICP).", *[f"- LIKO run reported: {p}" for p in L["problems"]],
+                  "after it, after LIKO from memory, after KISS-ICP).", *[f"- LIKO run reported: {p}" for p in L["problems"]],
                   "", f"Figure: `{c['scenario']}.png`.", ""]
     d = res.get("corridor")
     if d:
