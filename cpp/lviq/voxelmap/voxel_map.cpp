@@ -40,8 +40,7 @@ VoxelMap::VoxelMap(VoxelMapConfig config)
       shards_(kNumShards),
       dirty_(kNumShards),
       by_shard_(kNumShards),
-      match_pool_(config_.num_threads - 1),
-      insert_pool_(config_.num_threads - 1) {}
+      pool_(config_.num_threads - 1) {}
 
 VoxelMap::~VoxelMap() {
   try {
@@ -78,6 +77,7 @@ void VoxelMap::insert(std::vector<Vec3> points, std::vector<Mat3> covs) {
   }
   sweep_reach_ = std::max(sweep_reach_, std::sqrt(reach2));
   if (config_.background_refit) {
+    shards_ready_.store(false, std::memory_order_relaxed);  // until the job has bucketed the input
     background_.submit([this] { addAndRefit(); });
   } else {
     addAndRefit();
@@ -94,21 +94,40 @@ void VoxelMap::addAndRefit() {
   }
   // Shard by shard, each on whichever worker takes it: a voxel lives in one shard, so each
   // gets its points in input order and its refit alone, whatever the worker.
-  insert_pool_.run(kNumShards, 1, [&](std::size_t first, std::size_t last) {
-    for (std::size_t s = first; s < last; ++s) {
-      Shard& shard = shards_[s];
-      for (std::uint32_t i : by_shard_[s]) {
-        auto& slot = shard[input_keys_[i]];
-        if (!slot) slot = std::make_unique<Voxel>(input_keys_[i], config_.voxel_size);
-        Voxel& voxel = *slot;
-        if (voxel.tree.add(input_points_[i], input_covs_[i], config_) && !voxel.queued) {
-          voxel.queued = true;
-          dirty_[s].push_back(&voxel);
-        }
-      }
-      refitShard(s);
+  if (!config_.background_refit) {
+    pool_.run(kNumShards, 1, [this](std::size_t first, std::size_t last) {
+      for (std::size_t s = first; s < last; ++s) addAndRefitShard(s);
+    });
+    return;
+  }
+  // In the background the job's thread works alone (beside it the caller has its own work on a
+  // 2-core machine; a third thread would only preempt it) until the caller waits: then the
+  // caller takes the shards left (waitForBackgroundWork).
+  next_shard_.store(0, std::memory_order_relaxed);
+  shards_ready_.store(true, std::memory_order_release);
+  takeShards();
+}
+
+void VoxelMap::takeShards() {
+  for (std::size_t s; (s = next_shard_.fetch_add(1, std::memory_order_relaxed)) < kNumShards;) addAndRefitShard(s);
+}
+
+void VoxelMap::addAndRefitShard(std::size_t s) {
+  Shard& shard = shards_[s];
+  for (std::uint32_t i : by_shard_[s]) {
+    auto& slot = shard[input_keys_[i]];
+    if (!slot) slot = std::make_unique<Voxel>(input_keys_[i], config_.voxel_size);
+    Voxel& voxel = *slot;
+    if (voxel.tree.add(input_points_[i], input_covs_[i], config_) && !voxel.queued) {
+      voxel.queued = true;
+      dirty_[s].push_back(&voxel);
     }
-  });
+  }
+  for (Voxel* voxel : dirty_[s]) {
+    voxel->tree.refit(config_);
+    voxel->pending.clear();
+    voxel->tree.collectPlanes(voxel->pending);
+  }
 }
 
 void VoxelMap::insertScan(const std::vector<Vec3>& points_lidar, const Pose& T_world_lidar) {
@@ -119,14 +138,6 @@ void VoxelMap::insertScan(const std::vector<Vec3>& points_lidar, const Pose& T_w
     covs[i] = T_world_lidar.R * rangeBearingCovariance(points_lidar[i], config_.noise) * T_world_lidar.R.transpose();
   }
   insert(std::move(points), std::move(covs));
-}
-
-void VoxelMap::refitShard(std::size_t s) {
-  for (Voxel* voxel : dirty_[s]) {
-    voxel->tree.refit(config_);
-    voxel->pending.clear();
-    voxel->tree.collectPlanes(voxel->pending);
-  }
 }
 
 void VoxelMap::publish() {
@@ -150,6 +161,11 @@ void VoxelMap::publish() {
 }
 
 void VoxelMap::waitForBackgroundWork() {
+  // Help rather than block: the shards the job has not taken yet are done here, by the caller
+  // and the pool's helpers (idle now), each taking shards until none is left.
+  if (shards_ready_.load(std::memory_order_acquire)) {
+    pool_.run(pool_.helpers() + 1, 1, [this](std::size_t, std::size_t) { takeShards(); });
+  }
   background_.wait();
   publish();
 }
@@ -233,7 +249,7 @@ std::vector<PlaneMatch> VoxelMap::match(const std::vector<Vec3>& points, const s
   }
   std::vector<PlaneMatch> out(points.size());
   // Each point's match is its own (published planes only): the same whoever computes it.
-  match_pool_.run(points.size(), kMatchChunk, [&](std::size_t begin, std::size_t end) {
+  pool_.run(points.size(), kMatchChunk, [&](std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) out[i] = matchOne(points[i], covs[i]);
   });
   return out;

@@ -5,14 +5,16 @@
 // Concurrency (paper Fig. 5 and Sec. III-C-1): with background_refit, insert() only checks
 // its input and hands it to one background job, which adds the points to the voxels and
 // refits their planes; the caller goes on (the estimator preprocesses the next scan meanwhile).
-// The voxels live in a fixed number of shards and the job's workers take whole shards from a
-// counter (ChunkPool), so a scan is inserted in parallel by spatial division without a lock
-// per voxel. Matching reads only the *published* planes, a separate index that changes only
+// The voxels live in a fixed number of shards, taken whole from a counter by the job's thread
+// and, once the caller waits for the job, by the caller and match()'s helpers too
+// (waitForBackgroundWork helps with the shards left), so a scan is inserted in parallel by
+// spatial division without a lock per voxel. Matching reads only the *published* planes, a separate index that changes only
 // inside insert(), waitForBackgroundWork() and removeFarFrom(), all on the caller's thread: a
 // job still running never shows a half-inserted voxel or a half-updated plane, and the same
 // sequence of calls gives the same matches whatever the thread count or timing.
 // The planes of insert k are published by the next insert (or by waitForBackgroundWork);
 // without background_refit, insert adds, refits (in parallel) and publishes before returning.
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -55,7 +57,7 @@ class VoxelMap {
   /// match() for many points, in chunks shared by the caller and config.num_threads − 1 helpers.
   std::vector<PlaneMatch> match(const std::vector<Vec3>& points_world, const std::vector<Mat3>& covs_world) const;
 
-  /// Waits for the refit in flight and publishes its planes.
+  /// Finishes the insertion in flight (taking the shards its job has not begun) and publishes its planes.
   void waitForBackgroundWork();
   /// Drops the voxels whose centre is farther than `radius` from `position`; returns how many.
   /// The sweep over all voxels runs only once some voxel may be farther than
@@ -83,7 +85,8 @@ class VoxelMap {
 
   std::size_t shardOf(const VoxelKey& key) const;
   void addAndRefit();  ///< the job: input_ into the voxels, then their refits
-  void refitShard(std::size_t s);
+  void takeShards();                    ///< addAndRefitShard on the shards not taken yet
+  void addAndRefitShard(std::size_t s);
   void publish();
   void bestInVoxel(const VoxelKey& key, const Vec3& p, const Mat3& cov, PlaneMatch& best, double& best_prob) const;
   PlaneMatch matchOne(const Vec3& point_world, const Mat3& cov_world) const;
@@ -106,8 +109,9 @@ class VoxelMap {
   std::vector<Mat3> input_covs_;
   std::vector<VoxelKey> input_keys_;
   std::vector<std::vector<std::uint32_t>> by_shard_;
-  mutable ChunkPool match_pool_;               ///< match()'s helpers
-  ChunkPool insert_pool_;                      ///< the job's helpers (a pool of its own: match may run meanwhile)
+  std::atomic<bool> shards_ready_{false};      ///< the job's input is bucketed: its shards may be taken
+  std::atomic<std::size_t> next_shard_{0};
+  mutable ChunkPool pool_;                     ///< match()'s helpers (and the insertion's once waited for)
   mutable BackgroundWorker background_;        ///< waited for by const readers of the voxels; destroyed first
 };
 

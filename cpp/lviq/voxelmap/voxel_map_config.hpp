@@ -12,7 +12,7 @@ struct VoxelMapConfig {
   int max_points_per_leaf = 50;      ///< a planar leaf this full is converged: it keeps its plane, drops its points
   PlanarityTest planarity;           ///< when a leaf's fit is a plane (else it is cut)
   LidarNoise noise;                  ///< for insertScan, which builds the covariances itself
-  int num_threads = 2;               ///< insertion and matching workers (results do not depend on it)
+  int num_threads = 2;               ///< matching (and synchronous insertion) workers, the caller included (results do not depend on it)
   bool background_refit = true;      ///< refit planes in a background thread (see VoxelMap::insert)
   double match_sigma_num = 3.0;      ///< accept |r| < k·σ_r
   double match_radius_factor = 3.0;  ///< accept points within k·radius of the plane centre, in the plane
