@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import sys
 import threading
 
 import pytest
@@ -55,3 +57,20 @@ def test_batches_hand_on_every_item_then_the_error(n):
             got.append(x)
     assert got == list(range(n))
     assert list(it) == []  # and then it is over
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="per-thread nice values are Linux's")
+def test_the_reader_runs_nicer_than_the_consumer():
+    from lviq.pipeline.prefetch import READER_NICENESS
+
+    def niceness():
+        return os.getpriority(os.PRIO_PROCESS, threading.get_native_id())
+
+    before = niceness()
+
+    def source():
+        yield niceness()  # evaluated on the reader's thread
+
+    (reader,) = list(Prefetch(source()))
+    assert reader == min(19, before + READER_NICENESS)
+    assert niceness() == before  # the consumer (and the process) keep theirs

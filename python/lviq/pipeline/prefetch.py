@@ -4,11 +4,29 @@ results are the same as reading inline."""
 
 from __future__ import annotations
 
+import os
 import queue
+import sys
 import threading
 from typing import Iterator
 
 _DONE = object()
+# The reader runs this much nicer than the process: it is a queue ahead, so its delay costs
+# nothing, while the core's threads (scan update, map job) set the time per scan. On 2 cores
+# an equal-priority reader took half the core's CPU when both wanted it (docs/liko.md §5).
+READER_NICENESS = 10
+
+
+def _lower_this_threads_priority(by: int) -> None:
+    """Linux only: there a thread has its own nice value (elsewhere setpriority would renice
+    the whole process). Best effort: a refusal leaves the reader as it was."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        tid = threading.get_native_id()
+        os.setpriority(os.PRIO_PROCESS, tid, min(19, os.getpriority(os.PRIO_PROCESS, tid) + by))
+    except OSError:
+        pass
 
 
 class Prefetch:
@@ -37,6 +55,7 @@ class Prefetch:
         return False
 
     def _work(self) -> None:
+        _lower_this_threads_priority(READER_NICENESS)
         batch: list = []
         try:
             for item in self._source:
