@@ -40,6 +40,10 @@ py::dict healthDict(const VikoHealth& h) {
   d["depth_ms"] = h.depth_ms;
   d["solve_ms"] = h.solve_ms;
   d["covariance_ms"] = h.covariance_ms;
+  d["solve_setup_ms"] = h.solve_setup_ms;
+  d["solve_jacobian_ms"] = h.solve_jacobian_ms;
+  d["solve_linear_ms"] = h.solve_linear_ms;
+  d["slide_ms"] = h.slide_ms;
   return d;
 }
 

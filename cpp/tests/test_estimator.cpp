@@ -103,6 +103,18 @@ TEST(Estimator, FilterImuNoiseInflatesTheWhiteNoiseOnly) {
   EXPECT_THROW(Estimator{c}, std::invalid_argument);
 }
 
+// The window's stopping rule: a relative cost decrease in (0, 1); no early stop at all is
+// what max_iterations is for.
+TEST(Estimator, VikoFunctionToleranceOutsideZeroOneIsRefused) {
+  EstimatorConfig c = worldConfig(EstimatorMode::kLio);
+  for (double tol : {0.0, -1e-3, 1.0}) {
+    c.viko.function_tolerance = tol;
+    EXPECT_THROW(Estimator{c}, std::invalid_argument) << tol;
+  }
+  c.viko.function_tolerance = 1e-3;
+  EXPECT_NO_THROW(Estimator{c});
+}
+
 TEST(Estimator, ModesWithoutTheirModuleAreRefusedOrReported) {
   EstimatorConfig c = worldConfig(EstimatorMode::kVio);
   try {

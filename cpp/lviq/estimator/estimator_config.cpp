@@ -80,6 +80,9 @@ void EstimatorConfig::validate() const {
   if (!(viko.pixel_sigma > 0.0) || !(viko.huber_px > 0.0)) fail("viko.pixel_sigma and viko.huber_px must be > 0");
   if (!(viko.w_co >= 0.0)) fail("viko.w_co must be >= 0");
   if (viko.max_iterations < 1) fail("viko.max_iterations must be >= 1");
+  if (!(viko.function_tolerance > 0.0 && viko.function_tolerance < 1.0)) {
+    fail("viko.function_tolerance must be in (0, 1)");
+  }
   const InitialUncertainty& u = initial;
   for (double s : {u.position, u.attitude, u.velocity, u.gyro_bias, u.accel_bias, u.gravity, u.extrinsic_rotation,
                    u.extrinsic_translation, u.camera_rotation, u.camera_translation}) {

@@ -38,7 +38,7 @@ void Estimator::handleStereo(const QueuedFrame& frame) {
   addTiming("viko", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
   addTiming("viko_front_end", vh.front_end_ms);
   if (viko_->config().use_depth_consistency) addTiming("viko_depth", vh.depth_ms);
-  addTiming("viko_solve", vh.solve_ms + vh.covariance_ms);
+  addTiming("viko_solve", vh.solve_ms + vh.covariance_ms + vh.slide_ms);
   Estimate e = makeEstimate(r.updated ? (viko_->config().use_legs ? "viko" : "vio") : "imu");
   addVikoHealth(e.health, r);
   estimates_.push_back(std::move(e));
@@ -60,6 +60,12 @@ void Estimator::addVikoHealth(Health& h, const VikoResult& r) const {
   h["foot_factors"] = static_cast<N>(v.foot_factors);
   h["outliers_removed"] = static_cast<N>(v.outliers_removed);
   h["solve_iterations"] = static_cast<N>(v.solve_iterations);
+  h["solve_ms"] = v.solve_ms;
+  h["solve_setup_ms"] = v.solve_setup_ms;
+  h["solve_jacobian_ms"] = v.solve_jacobian_ms;
+  h["solve_linear_ms"] = v.solve_linear_ms;
+  h["covariance_ms"] = v.covariance_ms;
+  h["slide_ms"] = v.slide_ms;
   h["keyframe"] = static_cast<N>(v.keyframe);
   h["prior_chi2"] = v.prior_chi2;
   h["mean_intensity"] = v.mean_intensity;

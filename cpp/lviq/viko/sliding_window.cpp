@@ -167,6 +167,7 @@ ceres::Solver::Summary SlidingWindow::solve(int max_iterations) {
   options.linear_solver_type = config_.linear_solver;
   options.max_num_iterations = max_iterations < 0 ? config_.max_iterations : max_iterations;
   options.max_solver_time_in_seconds = config_.max_solver_time;
+  options.function_tolerance = config_.function_tolerance;
   options.num_threads = 1;  // deterministic
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);

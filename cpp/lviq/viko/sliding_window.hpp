@@ -25,6 +25,7 @@ struct SlidingWindowConfig {
   int size = 10;                        ///< frames kept (N)
   int max_iterations = 10;
   double max_solver_time = 0.05;        ///< [s] per solve
+  double function_tolerance = 1e-6;     ///< Ceres': stop when the cost's relative decrease is below this
   ceres::LinearSolverType linear_solver = ceres::DENSE_SCHUR;
   /// Max-norm bias change after which a preintegration is repropagated before a solve.
   double bias_repropagation_threshold = 1e-2;

@@ -220,6 +220,7 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
     wc.size = config_.window_size;
     wc.max_iterations = config_.max_iterations;
     wc.max_solver_time = config_.max_solver_time;
+    wc.function_tolerance = config_.function_tolerance;
     wc.gravity = prior.g;
     window_ = std::make_unique<SlidingWindow>(wc);
     const double var = std::min(P_prior.diagonal().segment<6>(StateIndex::kRCam0).minCoeff(),
@@ -290,14 +291,20 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
   }
 
   const auto ts = Clock::now();
+  auto account = [&h](const ceres::Solver::Summary& s) {
+    h.solve_iterations += static_cast<int>(s.iterations.size());
+    h.solve_setup_ms += 1e3 * s.preprocessor_time_in_seconds;
+    h.solve_jacobian_ms += 1e3 * s.jacobian_evaluation_time_in_seconds;
+    h.solve_linear_ms += 1e3 * s.linear_solver_time_in_seconds;
+  };
   ceres::Solver::Summary summary = window_->solve();
   h.initial_cost = summary.initial_cost;
-  h.solve_iterations = static_cast<int>(summary.iterations.size());
+  account(summary);
   h.outliers_removed = features_->removeOutliers(*window_);
   if (h.outliers_removed > 0 && summary.IsSolutionUsable()) {
     // Polishing after dropping outliers: the solution has only moved by what they pulled.
     summary = window_->solve(std::max(2, config_.max_iterations / 3));
-    h.solve_iterations += static_cast<int>(summary.iterations.size());
+    account(summary);
   }
   h.final_cost = summary.final_cost;
   h.solve_ms = msSince(ts);
@@ -340,6 +347,7 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
   result.in_window = true;
 
   // Slide: keep keyframes, drop a non-keyframe second-newest frame.
+  const auto tm = Clock::now();
   if (window_->numFrames() >= config_.window_size) {
     if (keyframe_[keyframe_.size() - 2]) {
       if (feet_) feet_->beforeMarginalizeOldest(*window_);
@@ -353,6 +361,7 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
     }
     pruneFilterFactors();
   }
+  h.slide_ms = msSince(tm);
   return result;
 }
 

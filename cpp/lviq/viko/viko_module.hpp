@@ -68,6 +68,10 @@ struct VikoConfig {
   double huber_px = 1.5;                ///< px, Huber threshold of eq. 6's ρ
   double max_reprojection_error = 3.0;  ///< px, outlier gate after a solve
   int max_iterations = 6;               ///< per solve (a second, shorter one polishes after outliers)
+  /// A solve stops once an iteration lowers the cost by less than this fraction. Ceres' default
+  /// (1e-6) kept every solve to the iteration cap: on the simulator the cost is down to within
+  /// 0.1 % after one or two steps, then creeps (Huber reweighting) for the rest (docs/viko.md).
+  double function_tolerance = 1e-3;
   /// s per solve. A time limit makes the result depend on the machine's load (not
   /// deterministic); the iteration cap bounds the time instead unless real time asks for one.
   double max_solver_time = 1e6;
@@ -104,6 +108,9 @@ struct VikoHealth {
   double mean_intensity = -1.0;  ///< of the left image (-1: tracks given directly)
   bool keyframe = false;
   double front_end_ms = 0.0, depth_ms = 0.0, solve_ms = 0.0, covariance_ms = 0.0;
+  /// Ceres' own split of solve_ms (both solves): problem setup, Jacobian evaluation, linear solves.
+  double solve_setup_ms = 0.0, solve_jacobian_ms = 0.0, solve_linear_ms = 0.0;
+  double slide_ms = 0.0;  ///< marginalising or dropping a frame after the solve
 };
 
 /// A stereo frame through the front end (KLT tracking, Sec. III-C-3), ready for the window.

@@ -95,6 +95,8 @@ class LegsSection(_Section):
 class VikoSection(_Section):
     window_size: Optional[int] = Field(None, ge=3, description="frames in the sliding window")
     max_iterations: Optional[PositiveInt] = Field(None, description="solver iterations per frame")
+    function_tolerance: Optional[float] = Field(None, gt=0, lt=1,
+                                                description="a solve stops when an iteration lowers the cost by less than this fraction")
     max_features: Optional[PositiveInt] = Field(None, description="features tracked per frame")
     min_features: Optional[PositiveInt] = Field(None, description="fewer tracked features: frame not used")
     w_co: Optional[float] = Field(None, ge=0, description="depth-consistency weight (eq. 6)")
@@ -184,6 +186,7 @@ CORE_FIELDS = {
     ("legs", "update_period"): "legs_update_period",
     ("viko", "window_size"): "viko_window_size",
     ("viko", "max_iterations"): "viko_max_iterations",
+    ("viko", "function_tolerance"): "viko_function_tolerance",
     ("viko", "max_features"): "viko_max_features",
     ("viko", "min_features"): "viko_min_features",
     ("viko", "w_co"): "viko_w_co",
