@@ -181,17 +181,21 @@ def main(argv=None) -> int:
         cost = {(s, m): [] for s in sides for m in modes}
         rtf = {s: [] for s in sides}
         trajectories = {s: set() for s in sides}
+        loads = [os.getloadavg()[0]]
         for k in range(args.repeats):
             for side, tree in sides.items():
                 for mode in modes:
+                    loads.append(os.getloadavg()[0])
                     r = read_cost(tree, rec, mode, args.seconds)
                     cost[side, mode].append(r["cpu_s"] / r["recording_s"])
                 if args.run_mode:
+                    loads.append(os.getloadavg()[0])
                     t = run_timing(tree, rec, args.run_mode, Path(tmp) / f"run-{k}-{len(rtf[side])}-{id(tree)}")
                     rtf[side].append(t["realtime_factor"])
                     trajectories[side].add(t["trajectory"])
+        loads.append(os.getloadavg()[0])
         print(f"{rec}: reading, CPU s per recording s (first {args.seconds:g} s, median of {args.repeats}; "
-              f"load {os.getloadavg()[0]:.2f})")
+              f"1-min load {min(loads):.1f}-{max(loads):.1f})")
         print(f"{'mode':8}" + "".join(f"{s:>16}" for s in sides))
         for mode in modes:
             print(f"{mode:8}" + "".join(f"{np.median(cost[s, mode]):16.3f}" for s in sides))
