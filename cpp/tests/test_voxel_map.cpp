@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <random>
 
 #include "lviq/voxelmap/voxel_map.hpp"
@@ -299,6 +300,47 @@ TEST(VoxelMap, EvictionSlackBoundsTheMapAndASweepCutsItToTheRadius) {
   EXPECT_GT(calls_beyond_radius, 0) << "the slack never let a voxel stay: no sweep was skipped";
   cfg.eviction_slack = -0.1;
   EXPECT_THROW(VoxelMap{cfg}, std::invalid_argument);
+}
+
+TEST(VoxelMap, PublishedPlanesAreTheOctreesOwnAfterEveryInsert) {
+  // The map republishes only the voxels whose refit changed their planes: after every insert its
+  // planes must still be exactly those of octrees fed the same points (here, sparse scans
+  // give most voxels a point or two per insert, below the refit threshold).
+  const VoxelMapConfig cfg = baseConfig();
+  VoxelMap map(cfg);
+  std::map<VoxelKey, VoxelOctree> reference;
+  std::mt19937 rng(21);
+  for (int k = 0; k < 12; ++k) {
+    const Pose T = poseAt(0.3 * k, -0.2 * k, 0.15 * k);
+    const PointCloud scan = roomScan(T, rng, 120 + 10 * k);
+    std::vector<Vec3> points;
+    std::vector<Mat3> covs;
+    for (const Vec3& q : scan.points) {
+      points.push_back(T * q);
+      covs.push_back(T.R * rangeBearingCovariance(q, cfg.noise) * T.R.transpose());
+      const VoxelKey key = VoxelKey::of(points.back(), cfg.voxel_size);
+      auto it = reference.find(key);
+      if (it == reference.end()) {
+        it = reference.emplace(key, VoxelOctree(0, key.center(cfg.voxel_size), 0.5 * cfg.voxel_size)).first;
+      }
+      it->second.add(points.back(), covs.back(), cfg);
+    }
+    map.insert(points, covs);
+    map.waitForBackgroundWork();
+    std::vector<Plane> expected;
+    for (auto& [key, tree] : reference) {
+      tree.refit(cfg);
+      tree.collectPlanes(expected);
+    }
+    const std::vector<Plane> planes = map.planes();
+    ASSERT_EQ(planes.size(), expected.size()) << "insert " << k;
+    EXPECT_EQ(map.numPlanes(), expected.size());
+    for (std::size_t i = 0; i < planes.size(); ++i) {
+      ASSERT_EQ(planes[i].normal, expected[i].normal) << "insert " << k;
+      ASSERT_EQ(planes[i].center, expected[i].center);
+      ASSERT_EQ(planes[i].covariance, expected[i].covariance);
+    }
+  }
 }
 
 TEST(VoxelMap, KeysCutSpaceAsStdFloor) {
