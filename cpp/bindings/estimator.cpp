@@ -282,6 +282,8 @@ void bindEstimator(py::module_& m) {
         d["accel_bias"] = Vec3(x.ba);
         d["gravity"] = Vec3(x.g);
         d["T_imu_lidar"] = x.T_imu_lidar.matrix();
+        d["T_imu_cam0"] = x.T_imu_cam0.matrix();
+        d["T_imu_cam1"] = x.T_imu_cam1.matrix();
         d["covariance"] = Eigen::MatrixXd(e.covariance());
         return d;
       })

@@ -78,6 +78,10 @@ def test_lio_tracks_a_synthetic_box_room():
     assert est.map_points().shape[1] == 3 and len(est.map_points()) > 20
     state = est.state()
     assert state["covariance"].shape == (35, 35) and np.isfinite(state["covariance"]).all()
+    # Every extrinsic of the state is there; lio leaves the cameras' as configured (identity here).
+    np.testing.assert_allclose(state["T_imu_lidar"], synthetic.T_IMU_LIDAR, atol=1e-12)
+    for cam in ("T_imu_cam0", "T_imu_cam1"):
+        np.testing.assert_allclose(state[cam], cfg.to_dict()[cam], atol=1e-12)
 
 
 def test_same_input_same_estimates():
