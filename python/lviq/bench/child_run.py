@@ -150,13 +150,14 @@ def run_mode_from_memory(recording_dir, mode: str, max_seconds: Optional[float] 
 
     import lviq.datasets as ds
     from lviq.pipeline import Pipeline, build_config
+    from lviq.pipeline.pipeline import RecordingTimeLimit
     from lviq.pipeline.result import RunResult
 
     recording = Path(recording_dir) / "recording.mcap"
     config, _ = build_config(recording, mode=mode, overrides=overrides, options={"max_seconds": max_seconds})
     pipe = Pipeline(config)
     opened = ds.open(recording, preset=config.preset, topics=pipe.unused_topics() | {"ground_truth": None})
-    messages, window, first_t, stopped_by = opened.messages(), [], None, None
+    messages, window, limit = opened.messages(), [], RecordingTimeLimit(max_seconds)
     wall = cpu = 0.0
 
     def feed():
@@ -170,10 +171,7 @@ def run_mode_from_memory(recording_dir, mode: str, max_seconds: Optional[float] 
 
     try:
         for m in messages:
-            if first_t is None:
-                first_t = m.t
-            if max_seconds is not None and m.t - first_t > max_seconds:
-                stopped_by = f"--max-seconds {max_seconds:g}"
+            if limit.reached(m.t):
                 break
             if window and m.t - window[0].t > window_s:
                 feed()
@@ -185,7 +183,7 @@ def run_mode_from_memory(recording_dir, mode: str, max_seconds: Optional[float] 
     pipe.finish()
     wall += time.perf_counter() - w0
     cpu += _cpu_seconds() - c0
-    result = RunResult.collect(pipe, opened.report, wall, stopped_by, getattr(opened, "duration", None))
+    result = RunResult.collect(pipe, opened.report, wall, limit.stopped_by, getattr(opened, "duration", None))
     traj = result.trajectory
     return ModeRun(mode, traj.stamps, traj.positions, traj.quaternions,
                    np.array([e.t for e in result.estimates]), [str(e.module) for e in result.estimates],

@@ -34,6 +34,22 @@ def _gray8(image: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray((image >> 8).astype(np.uint8))
 
 
+class RecordingTimeLimit:
+    """Ends a measurement stream `seconds` of recording time after its first measurement
+    (None: never); `stopped_by` then says why, in the words of the CLI's option."""
+
+    def __init__(self, seconds: Optional[float]):
+        self.seconds, self.first_t, self.stopped_by = seconds, None, None
+
+    def reached(self, t: float) -> bool:
+        if self.first_t is None:
+            self.first_t = t
+        if self.seconds is not None and t - self.first_t > self.seconds:
+            self.stopped_by = f"--max-seconds {self.seconds:g}"
+            return True
+        return False
+
+
 class Pipeline:
     """Streams measurements into one `_core.Estimator` built from a `PipelineConfig`.
 
@@ -149,16 +165,14 @@ class Pipeline:
             topics = self.unused_topics() | ({} if ground_truth else {"ground_truth": None})
             opened = recording = ds.open(recording, preset=self.config.preset, topics=topics)
         stream = Prefetch(recording.messages(progress=progress))
-        limit = self.config.pipeline.max_seconds
-        first_t, stopped_by, wall0 = None, None, time.perf_counter()
+        limit = RecordingTimeLimit(self.config.pipeline.max_seconds)
+        stopped_by, wall0 = None, time.perf_counter()
         try:
             for m in stream:
-                if first_t is None:
-                    first_t = m.t
-                if limit is not None and m.t - first_t > limit:
-                    stopped_by = f"--max-seconds {limit:g}"
+                if limit.reached(m.t):
                     break
                 self.process(m)
+            stopped_by = limit.stopped_by
         except KeyboardInterrupt:
             stopped_by = "interrupted (Ctrl-C)"
         finally:
