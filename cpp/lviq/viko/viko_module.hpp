@@ -69,10 +69,10 @@ struct VikoConfig {
   double max_reprojection_error = 3.0;  ///< px, outlier gate after a solve
   int max_iterations = 6;               ///< per solve (a second, shorter one polishes after outliers)
   /// A solve stops once an iteration lowers the cost by less than this fraction (Ceres'
-  /// default). With it every solve runs to the iteration cap although the cost is within 0.1 %
-  /// after one or two steps; 1e-3 stops there (4 instead of 10 iterations per frame on
-  /// campus_trot) at the same ATE with all poses aligned, but it moves the early tilt the
-  /// paper's first-500-poses alignment sees (docs/viko.md "Stopping rule").
+  /// default). With it every solve runs to the iteration cap although nearly all of the cost's
+  /// decrease is in the first steps; 1e-3 stops there (4 instead of 10 iterations per frame on
+  /// campus_trot) at the same ATE over a common alignment span, but it changes the bench's
+  /// first-500-poses figure (docs/viko.md "Stopping rule").
   double function_tolerance = 1e-6;
   /// s per solve. A time limit makes the result depend on the machine's load (not
   /// deterministic); the iteration cap bounds the time instead unless real time asks for one.
