@@ -71,12 +71,23 @@ def test_kitti_with_times_and_align_modes(files):
     assert every["ate_rmse_m"] < 0.05 < 2.0 < none["ate_rmse_m"]  # noise 0.02 m/axis vs a (1, 2, 0) m offset
 
 
+def test_align_seconds_reaches_the_result(files):
+    run = CliRunner().invoke(app, ["eval", str(files["est"]), str(files["gt"]), "--align-seconds", "30",
+                                   "--json", str(files["dir"] / "seconds.json")])
+    assert run.exit_code == 0, (run.stdout, run.stderr)
+    data = json.loads((files["dir"] / "seconds.json").read_text())
+    assert data["settings"]["align"] == "first_seconds" and data["settings"]["seconds_to_align"] == 30.0
+    assert data["alignment"]["n_aligned"] == 301  # 10 Hz, both ends of [t0, t0 + 30 s]
+    assert "first 30 s" in run.stdout
+
+
 @pytest.mark.parametrize("case,expect", [
     ("missing", "file not found"),
     ("unparsable", "cannot read as"),
     ("no_overlap", "no overlapping stamps"),
     ("kitti_no_times", "has no stamps (KITTI)"),
     ("two_align_modes", "choose one of"),
+    ("seconds_and_count", "choose one of"),
     ("bad_unit", "delta_unit"),
     ("fractional_frames", "whole number"),
 ])
@@ -88,6 +99,7 @@ def test_user_errors_are_one_line_and_exit_2(files, case, expect):
         "no_overlap": [paths["est"], paths["gt"], "--max-diff", "0.0005"],
         "kitti_no_times": [paths["kitti"], paths["gt"]],
         "two_align_modes": [paths["est"], paths["gt"], "--align-all", "--no-align"],
+        "seconds_and_count": [paths["est"], paths["gt"], "--align-seconds", "5", "--align-first", "40"],
         "bad_unit": [paths["est"], paths["gt"], "--delta-unit", "km"],
         "fractional_frames": [paths["est"], paths["gt"], "--delta", "2.5", "--delta-unit", "f"],
     }[case]

@@ -150,3 +150,36 @@ def test_json_round_trip_and_evo_conversion(tmp_path):
     np.testing.assert_allclose(np.abs(np.sum(again.quaternions * est.quaternions, axis=1)), 1.0, atol=1e-12)
     path_only = from_evo(to_evo(Trajectory(None, est.positions, est.quaternions)))
     assert path_only.stamps is None
+
+
+def test_alignment_by_seconds_is_the_same_motion_at_any_pose_rate():
+    """An estimate at 25 Hz and the same estimate thinned to 10 Hz: aligned on the first 500
+    poses they use different spans of the motion (20 s against 50 s) and so different
+    transforms; aligned on the first 50 s both use the same motion and agree."""
+    gt = _ground_truth(n=3000, rate_hz=25.0)  # 120 s
+    rng = np.random.default_rng(3)
+    drift = np.cumsum(rng.normal(0, 2e-3, (len(gt), 3)), axis=0)  # a random walk, like odometry
+    fast = _transformed(gt, T_EST_GT, drift)
+    keep = np.unique(np.round(np.arange(0, len(gt), 2.5)).astype(int))  # every 2.5th pose: 10 Hz
+    slow = Trajectory(fast.stamps[keep], fast.positions[keep], fast.quaternions[keep])
+    by_count = [evaluate(t, gt, EvalSettings(n_to_align=500)) for t in (fast, slow)]
+    by_time = [evaluate(t, gt, EvalSettings(align="first_seconds", seconds_to_align=50.0)) for t in (fast, slow)]
+    assert by_count[0].alignment.n_aligned == by_count[1].alignment.n_aligned == 500
+    n_fast, n_slow = by_time[0].alignment.n_aligned, by_time[1].alignment.n_aligned
+    assert n_fast == 1251 and n_slow == 501  # the poses of [t0, t0 + 50 s], both ends included
+    assert by_time[0].alignment.seconds_to_align == 50.0 and by_time[0].alignment.n_to_align is None
+    assert "first 50 s" in by_time[0].alignment.describe()
+    rot = [np.asarray(r.alignment.rotation) for r in by_time]
+    rot_n = [np.asarray(r.alignment.rotation) for r in by_count]
+    angle = lambda a, b: np.degrees(np.linalg.norm(_core.so3.log(a.T @ b)))  # noqa: E731
+    assert angle(*rot) < 0.2 * angle(*rot_n)
+    assert by_time[0].ate_rmse_m == pytest.approx(by_time[1].ate_rmse_m, rel=0.05)
+
+
+def test_alignment_by_seconds_needs_stamps_and_three_poses():
+    gt = _ground_truth()
+    est = _transformed(gt, T_EST_GT)
+    with pytest.raises(EvalInputError, match="first 0.15 s"):
+        evaluate(est, gt, EvalSettings(align="first_seconds", seconds_to_align=0.15))
+    with pytest.raises(ValueError):
+        EvalSettings(align="first_seconds", seconds_to_align=0.0)

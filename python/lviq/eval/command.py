@@ -38,11 +38,7 @@ def result_table(result) -> Table:
     pairs = "all pairs" if s.all_pairs else "consecutive pairs"
     row(f"RPE translation (m), Δ {delta}", "rpe_trans", "m")
     row(f"RPE rotation (deg), Δ {delta}", "rpe_rot", "deg")
-    if align.method == "none":
-        aligned = "no alignment"
-    else:
-        which = "all" if align.n_to_align is None else "the first"
-        aligned = f"SE(3) Umeyama on {which} {align.n_aligned} poses, no scale"
+    aligned = align.describe() + ("" if align.method == "none" else ", no scale")
     table.caption = (f"{result.n_poses} associated poses (est {result.n_est}, gt {result.n_gt}), "
                      f"gt path {result.path_length_m:.2f} m; {aligned}; RPE {result.rpe_n_pairs} {pairs}; "
                      f"evo {result.evo_version}")
@@ -60,6 +56,9 @@ def eval_command(
     max_diff: float = typer.Option(0.01, "--max-diff", help="Max. stamp difference (s) to associate poses."),
     align_first: Optional[int] = typer.Option(None, "--align-first", help="SE(3) Umeyama on the first N "
                                               "associated poses (default 500: the paper's protocol)."),
+    align_seconds: Optional[float] = typer.Option(None, "--align-seconds", help="SE(3) Umeyama on the "
+                                                  "associated poses of the first S seconds (the same motion "
+                                                  "whatever the estimate's pose rate)."),
     align_all: bool = typer.Option(False, "--align-all", help="SE(3) Umeyama on all associated poses."),
     no_align: bool = typer.Option(False, "--no-align", help="No alignment."),
     delta: float = typer.Option(1.0, "--delta", help="RPE pair distance, in --delta-unit."),
@@ -74,8 +73,8 @@ def eval_command(
 
     Poses are associated by stamp, SE(3)-aligned with Umeyama's method on the first 500
     (the paper's protocol), then APE translation and RPE translation/rotation are reported."""
-    if sum([align_first is not None, align_all, no_align]) > 1:
-        _fail("choose one of --align-first N, --align-all, --no-align")
+    if sum([align_first is not None, align_seconds is not None, align_all, no_align]) > 1:
+        _fail("choose one of --align-first N, --align-seconds S, --align-all, --no-align")
     from pydantic import ValidationError
 
     try:
@@ -84,8 +83,11 @@ def eval_command(
         _fail(f"the eval extra is missing ({exc.name}): pip install 'lviq[eval]'")
     try:
         settings = EvalSettings(
-            max_diff_s=max_diff, align="none" if no_align else "all" if align_all else "first_n",
-            n_to_align=500 if align_first is None else align_first, delta=delta,
+            max_diff_s=max_diff,
+            align="none" if no_align else "all" if align_all else
+            "first_seconds" if align_seconds is not None else "first_n",
+            n_to_align=500 if align_first is None else align_first,
+            **({} if align_seconds is None else {"seconds_to_align": align_seconds}), delta=delta,
             delta_unit=delta_unit, all_pairs=all_pairs)
     except ValidationError as exc:
         first = exc.errors()[0]

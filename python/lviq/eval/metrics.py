@@ -4,7 +4,8 @@ Steps, as `evo_ape` / `evo_rpe` do them:
 1. associate estimate and ground truth by stamp (`evo.core.sync.associate_trajectories`,
    nearest stamp within `max_diff_s`); KITTI paths without stamps pair up by index;
 2. SE(3) Umeyama alignment of the estimate onto the ground truth on the first `n_to_align`
-   associated poses, or all, or none (`PosePath3D.align`, no scale correction);
+   associated poses, or those of the first `seconds_to_align` seconds, or all, or none
+   (`PosePath3D.align`, no scale correction);
 3. APE of the translation part on the aligned estimate (`evo.core.metrics.APE`);
 4. RPE of the translation part and of the rotation angle (degrees) for `delta`/`delta_unit`
    (`evo.core.metrics.RPE`), on the associated poses. A rigid alignment leaves the relative
@@ -115,12 +116,15 @@ def evaluate(est: Trajectory, gt: Trajectory, settings: Optional[EvalSettings] =
         est_aligned = copy.deepcopy(est_sync)
         alignment = Alignment(method="none", n_to_align=None, n_aligned=0)
         if settings.align != "none":
-            n_align = settings.n_to_align if settings.align == "first_n" else -1
+            n_align = _poses_to_align(ref, settings, n, est_name)
             try:
                 rot, trans, _ = est_aligned.align(ref, correct_scale=False, n=n_align)
             except evo.EvoException as exc:
                 raise EvalInputError(f"Umeyama alignment failed (degenerate trajectory?): {exc}") from None
-            alignment = Alignment(method="umeyama_se3", n_to_align=None if n_align == -1 else n_align,
+            alignment = Alignment(method="umeyama_se3",
+                                  n_to_align=settings.n_to_align if settings.align == "first_n" else None,
+                                  seconds_to_align=settings.seconds_to_align
+                                  if settings.align == "first_seconds" else None,
                                   n_aligned=n if n_align == -1 else min(n_align, n),
                                   rotation=np.asarray(rot).tolist(), translation=np.asarray(trans).tolist())
 
@@ -144,6 +148,23 @@ def evaluate(est: Trajectory, gt: Trajectory, settings: Optional[EvalSettings] =
         arrays=EvalArrays(stamps_s=None if stamps is None else np.array(stamps),
                           gt_xyz=np.array(ref.positions_xyz), est_xyz=np.array(est_aligned.positions_xyz),
                           ate_m=np.array(ape.error), **rpe_arrays))
+
+
+def _poses_to_align(ref, settings: EvalSettings, n: int, est_name: str) -> int:
+    """evo's `n` for `align`: a count of leading associated poses, -1 for all."""
+    if settings.align == "first_n":
+        return settings.n_to_align
+    if settings.align == "all":
+        return -1
+    stamps = getattr(ref, "timestamps", None)
+    if stamps is None:
+        raise EvalInputError(f"{est_name} has no stamps: align by a number of poses, not by seconds")
+    stamps = np.asarray(stamps)
+    count = int(np.searchsorted(stamps, stamps[0] + settings.seconds_to_align, side="right"))
+    if count < 3:
+        raise EvalInputError(f"only {count} associated poses in the first {settings.seconds_to_align:g} s; "
+                             "Umeyama needs at least 3")
+    return count
 
 
 def _rpe(ref, est, settings: EvalSettings, evo, metrics, Unit, warnings: List[str]):

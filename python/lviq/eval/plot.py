@@ -65,9 +65,7 @@ def plot_trajectories(result: EvalResult, path, title: Optional[str] = None, up_
     height.grid(True, alpha=0.3)
     height.legend(loc="best", fontsize="small")
 
-    align = result.alignment
-    aligned = ("not aligned" if align.method == "none" else
-               f"SE(3) Umeyama on {'all' if align.n_to_align is None else 'the first'} {align.n_aligned} poses")
+    aligned = result.alignment.describe()
     fig.suptitle(title or f"{Path(result.est_name).name} vs {Path(result.gt_name).name}: "
                  f"ATE RMSE {result.ate_rmse_m:.3f} m ({aligned})")
     path = Path(path)

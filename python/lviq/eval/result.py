@@ -24,8 +24,13 @@ class EvalSettings(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     max_diff_s: float = Field(0.01, gt=0, description="max. stamp difference for association (evo's max_diff)")
-    align: Literal["first_n", "all", "none"] = Field("first_n", description="which poses SE(3)-Umeyama uses")
+    align: Literal["first_n", "first_seconds", "all", "none"] = Field(
+        "first_n", description="which poses SE(3)-Umeyama uses")
     n_to_align: int = Field(500, ge=3, description="poses used when align == 'first_n'")
+    seconds_to_align: float = Field(
+        50.0, gt=0, description="align == 'first_seconds': the poses within this many seconds of the "
+        "first associated one. The paper's 500 poses span 50 s at a 10 Hz LiDAR rate but 20 s at the "
+        "~25 Hz of a LiDAR+camera estimate; a span in seconds aligns every estimate over the same motion")
     delta: float = Field(1.0, gt=0, description="RPE pair distance, in delta_unit")
     delta_unit: Literal["m", "f", "d", "r"] = Field(
         "m", description="evo's units: m metres of path, f frames, d degrees, r radians")
@@ -43,11 +48,22 @@ class Alignment(BaseModel):
     """What was done to the estimate before the ATE: x_gt ≈ R x_est + t."""
 
     method: Literal["umeyama_se3", "none"]
-    n_to_align: Optional[int] = Field(description="poses asked for; None means all")
+    n_to_align: Optional[int] = Field(description="poses asked for; None means all (or a time span)")
+    seconds_to_align: Optional[float] = Field(None, description="the time span asked for, if one was")
     n_aligned: int = Field(description="poses actually used (fewer if the trajectory is shorter)")
     scale_correction: bool = False
     rotation: List[List[float]] = Field(default_factory=lambda: np.eye(3).tolist())
     translation: List[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+    def describe(self) -> str:
+        """How the estimate was aligned, in words (tables and figures)."""
+        if self.method == "none":
+            return "not aligned"
+        if self.seconds_to_align is not None:
+            which = f"the {self.n_aligned} poses of the first {self.seconds_to_align:g} s"
+        else:
+            which = f"{'all' if self.n_to_align is None else 'the first'} {self.n_aligned} poses"
+        return f"SE(3) Umeyama on {which}"
 
 
 class EvalArrays(BaseModel):
