@@ -49,6 +49,23 @@ def test_json_rows_hold_real_scores(bench_out):
     assert rows["kiss_icp"]["timing_ms"]["kiss_icp_scan"]["calls"] >= 80
 
 
+def test_rows_are_aligned_over_the_first_50_s_and_their_trajectories_kept(bench_out, smoke_dir):
+    """Each row's trajectory is written beside the table, and `lviq eval --align-seconds 50` on it
+    gives the row's ATE (the smoke recording is 10 s, so its 50 s are all of it: the ATE aligned
+    over all poses is the same figure)."""
+    from lviq.eval import EvalSettings, evaluate_files
+
+    out, _ = bench_out
+    rows = {r["method"]: r for r in json.loads((out / "bench.json").read_text())["rows"]}
+    for method in ("lio", "legs", "kiss_icp"):
+        path = out / "trajectories" / f"smoke_{method}.tum"
+        again = evaluate_files(path, smoke_dir / "groundtruth.tum",
+                               EvalSettings(align="first_seconds", seconds_to_align=50.0))
+        assert again.ate_rmse_m == pytest.approx(rows[method]["ate_rmse_m"], rel=1e-6)
+        assert rows[method]["ate_all_aligned_rmse_m"] == pytest.approx(rows[method]["ate_rmse_m"], rel=1e-9)
+    assert "first 50 s" in (out / "bench.md").read_text()
+
+
 def test_markdown_table(bench_out):
     out, _ = bench_out
     md = (out / "bench.md").read_text()

@@ -71,7 +71,8 @@ def bench_command(
                                   "(full run: campus_trot,corridor_trot,night_pronk)."),
     modes: str = typer.Option(DEFAULT_MODES, "--modes", help="Estimator modes, comma-separated; modes this build "
                               "cannot run appear as n/a."),
-    out: Path = typer.Option(Path("results/bench"), "--out", "-o", help="Folder for bench.md and bench.json."),
+    out: Path = typer.Option(Path("results/bench"), "--out", "-o", help="Folder for bench.md, bench.json and "
+                             "trajectories/SCENARIO_METHOD.tum."),
     cache: Path = typer.Option(DEFAULT_CACHE, "--cache", help="Folder of simulated recordings (reused)."),
     max_seconds: Optional[float] = typer.Option(None, "--max-seconds", help="Use only the first N s of each recording."),
     kiss_icp: bool = typer.Option(True, "--kiss-icp/--no-kiss-icp", help="Add KISS-ICP as a baseline row."),
@@ -108,7 +109,7 @@ def bench_command(
     for name in scenario_names:
         try:  # e.g. the robot models are missing, or a cached recording is unreadable
             folder = cached_recording(name, cache, lambda s: console.print(s, highlight=False))
-            rows += bench_scenario(name, folder, mode_names, kiss_icp, max_seconds)
+            rows += bench_scenario(name, folder, mode_names, kiss_icp, max_seconds, out / "trajectories")
         except (ScenarioError, RecordingError, OSError) as exc:
             _fail(f"{name}: {exc}")
     md = write_bench(rows, out, {"scenarios": scenario_names, "modes": mode_names, "max_seconds": max_seconds,

@@ -18,6 +18,12 @@ import yaml
 
 KISS_ICP = "kiss_icp"
 
+# The bench aligns every method over the same motion: the poses of its first 50 s, which are the
+# paper's 500 poses (Sec. IV) at the 10 Hz of a LiDAR odometry. Counted in poses, an estimate that
+# also emits a pose per camera frame (~25 Hz) would be aligned on its first 20 s only — on
+# campus_trot a straight walk that leaves the alignment's roll to the noise (docs/viko.md).
+ALIGN_SECONDS = 50.0
+
 
 @dataclass
 class BenchRow:
@@ -25,7 +31,8 @@ class BenchRow:
 
     scenario: str
     method: str
-    ate_rmse_m: Optional[float] = None
+    ate_rmse_m: Optional[float] = None  # aligned on the first ALIGN_SECONDS
+    ate_all_aligned_rmse_m: Optional[float] = None  # aligned on all poses
     rpe_trans_rmse_m: Optional[float] = None
     unavailable: Optional[str] = None
     realtime_factor: Optional[float] = None
@@ -41,20 +48,29 @@ class BenchRow:
         return f"{self.ate_rmse_m:.4f}/{rpe}"
 
 
-def _score(row: BenchRow, trajectory, gt) -> BenchRow:
-    from lviq.eval import EvalInputError, evaluate
+def _score(row: BenchRow, trajectory, gt, trajectories: Optional[Path] = None) -> BenchRow:
+    """Scores `trajectory`; with `trajectories`, also writes it there as SCENARIO_METHOD.tum so
+    any figure of the table can be scored again by `lviq eval`."""
+    from lviq.eval import EvalInputError, EvalSettings, evaluate
+    from lviq.trajectory import write_tum
 
     row.poses = len(trajectory)
+    if trajectories is not None:
+        Path(trajectories).mkdir(parents=True, exist_ok=True)
+        write_tum(Path(trajectories) / f"{row.scenario}_{row.method}.tum", trajectory)
     try:
-        result = evaluate(trajectory, gt)
+        result = evaluate(trajectory, gt, EvalSettings(align="first_seconds", seconds_to_align=ALIGN_SECONDS))
+        every = evaluate(trajectory, gt, EvalSettings(align="all"))
     except EvalInputError as exc:
         row.unavailable = f"not scored: {exc}"
         return row
     row.ate_rmse_m, row.rpe_trans_rmse_m = result.ate_rmse_m, result.rpe_trans_rmse_m
+    row.ate_all_aligned_rmse_m = every.ate_rmse_m
     return row
 
 
-def run_mode(scenario: str, recording_dir: Path, mode: str, gt, max_seconds=None) -> BenchRow:
+def run_mode(scenario: str, recording_dir: Path, mode: str, gt, max_seconds=None,
+             trajectories: Optional[Path] = None) -> BenchRow:
     """One mode of the real estimator; a mode the build refuses becomes an n/a row."""
     from lviq.pipeline import ConfigError, Pipeline, build_config
     from lviq.pipeline.result import timing_summary
@@ -73,7 +89,7 @@ def run_mode(scenario: str, recording_dir: Path, mode: str, gt, max_seconds=None
     if len(result.trajectory) == 0:
         row.unavailable = "nothing estimated"
         return row
-    return _score(row, result.trajectory, gt)
+    return _score(row, result.trajectory, gt, trajectories)
 
 
 def _T_imu_lidar(recording_dir: Path) -> np.ndarray:
@@ -81,7 +97,8 @@ def _T_imu_lidar(recording_dir: Path) -> np.ndarray:
     return np.asarray(calib["lidar"]["T_imu_lidar"], dtype=np.float64)
 
 
-def run_kiss_icp(scenario: str, recording_dir: Path, gt, max_seconds=None) -> BenchRow:
+def run_kiss_icp(scenario: str, recording_dir: Path, gt, max_seconds=None,
+                 trajectories: Optional[Path] = None) -> BenchRow:
     """KISS-ICP on the raw scans (its own deskewing off), its LiDAR poses taken to the IMU by
     T_imu_lidar: T_imu0_imuk = T_imu_lidar · T_lidar0_lidark · T_lidar_imu."""
     import lviq.datasets as ds
@@ -127,17 +144,17 @@ def run_kiss_icp(scenario: str, recording_dir: Path, gt, max_seconds=None) -> Be
     row.timing_ms = timing_summary({"kiss_icp_scan": ms})
     row.realtime_factor = (stamps[-1] - first_t) / wall if wall > 0 else None
     traj = Trajectory(np.asarray(stamps), P[:, :3, 3], Rotation.from_matrix(P[:, :3, :3]).as_quat())
-    return _score(row, traj, gt)
+    return _score(row, traj, gt, trajectories)
 
 
 def bench_scenario(scenario: str, recording_dir: Path, modes: List[str], kiss_icp: bool = True,
-                   max_seconds=None) -> List[BenchRow]:
+                   max_seconds=None, trajectories: Optional[Path] = None) -> List[BenchRow]:
     from lviq.trajectory import read_tum
 
     gt = read_tum(recording_dir / "groundtruth.tum")
-    rows = [run_mode(scenario, recording_dir, mode, gt, max_seconds) for mode in modes]
+    rows = [run_mode(scenario, recording_dir, mode, gt, max_seconds, trajectories) for mode in modes]
     if kiss_icp:
-        rows.append(run_kiss_icp(scenario, recording_dir, gt, max_seconds))
+        rows.append(run_kiss_icp(scenario, recording_dir, gt, max_seconds, trajectories))
     return rows
 
 
@@ -146,7 +163,10 @@ def markdown(rows: List[BenchRow], title: str = "lviq bench") -> str:
     scenarios = list(dict.fromkeys(r.scenario for r in rows))
     methods = list(dict.fromkeys(r.method for r in rows))
     cell = {(r.method, r.scenario): r for r in rows}
-    lines = [f"# {title}", "", "ATE RMSE / RPE RMSE (translation, Δ 1 m), metres; single runs.", "",
+    lines = [f"# {title}", "",
+             f"ATE RMSE / RPE RMSE (translation, Δ 1 m), metres; single runs. Every estimate is SE(3)-aligned "
+             f"(Umeyama) on its poses of the first {ALIGN_SECONDS:g} s (the paper's 500 poses at 10 Hz); "
+             "bench.json also holds the ATE with all poses aligned.", "",
              "| method | " + " | ".join(scenarios) + " |", "|---" * (len(scenarios) + 1) + "|"]
     for m in methods:
         lines.append(f"| {m} | " + " | ".join(cell[m, s].cell if (m, s) in cell else "-" for s in scenarios) + " |")
