@@ -50,6 +50,23 @@ TEST(LidarPreprocessor, FiltersAndAccountsForEveryPoint) {
   EXPECT_EQ(s.stats.stride_skipped + s.stats.non_finite + s.stats.out_of_range + s.stats.output, 8u);
 }
 
+TEST(LidarPreprocessor, AStrideKeepsEveryNthReturnCountedFromTheFirst) {
+  std::mt19937 rng(3);
+  const PointCloud c = randomCloud(100, rng);
+  LidarPreprocessorConfig cfg;
+  cfg.voxel_size = 0.0;
+  cfg.blind = 0.0;
+  cfg.output_frame = DeskewFrame::kLidar;
+  for (const int stride : {1, 3, 7}) {
+    cfg.point_stride = stride;
+    const PreprocessResult r = LidarPreprocessor(cfg).process(c);
+    std::vector<Vec3> expected;
+    for (std::size_t i = 0; i < c.size(); i += stride) expected.push_back(c.points[i]);
+    EXPECT_EQ(r.cloud.points, expected) << "stride " << stride;
+    EXPECT_EQ(r.stats.stride_skipped, c.size() - expected.size());
+  }
+}
+
 TEST(LidarPreprocessor, DownsamplingKeepsOneMeasuredPointPerVoxelWhateverTheOrder) {
   std::mt19937 rng(4);
   PointCloud c = randomCloud(20000, rng);

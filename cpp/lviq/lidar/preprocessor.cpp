@@ -108,11 +108,16 @@ PreprocessResult LidarPreprocessor::process(const PointCloud& raw, const PoseTim
   if (!raw.intensity.empty()) kept.intensity.reserve(raw.size());
   const double blind2 = config_.blind * config_.blind;
   const double max2 = config_.max_range * config_.max_range;
+  // The stride by a countdown: a division per return cost more than the rest of this loop.
+  const std::size_t stride = static_cast<std::size_t>(config_.point_stride);
+  std::size_t to_next = 0;  // returns to skip before the next kept one
   for (std::size_t i = 0; i < raw.size(); ++i) {
-    if (i % static_cast<std::size_t>(config_.point_stride) != 0) {
+    if (to_next > 0) {
+      --to_next;
       ++stats.stride_skipped;
       continue;
     }
+    to_next = stride - 1;
     const Vec3& p = raw.points[i];
     const double offset = raw.time.empty() ? 0.0 : raw.time[i];
     if (!finite(p) || !std::isfinite(offset)) {
