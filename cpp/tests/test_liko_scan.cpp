@@ -10,18 +10,23 @@ namespace {
 using I = StateIndex;
 using namespace lviq::testing;
 
+VoxelMapConfig mapConfig(int threads) {
+  VoxelMapConfig c;
+  c.voxel_size = 1.0;
+  c.background_refit = false;
+  c.num_threads = threads;
+  return c;
+}
+
 struct ScanCase {
-  VoxelMap map{[] {
-    VoxelMapConfig c;
-    c.voxel_size = 1.0;
-    c.background_refit = false;
-    return c;
-  }()};
+  VoxelMap map;
   Liko liko{LikoConfig{}};
   std::vector<Vec3> points_imu;
   Pose truth;
 
-  explicit ScanCase(const std::vector<ScenePlane>& scene) {
+  /// `threads`: the map's matching threads (the caller included), which also compute the
+  /// update's per-point rows and the insertion's point covariances.
+  explicit ScanCase(const std::vector<ScenePlane>& scene, int threads = 2) : map(mapConfig(threads)) {
     truth = Pose(so3::Exp(Vec3(0.02, -0.01, 0.3)), Vec3(0.3, 0.2, 0.1));
     std::mt19937 rng(7);
     ScanPattern pattern;
@@ -96,6 +101,49 @@ TEST(LikoScan, APointBudgetUsesThatManyPointsSpreadOverTheScanAndStillConverges)
   EXPECT_EQ(same.state.p, all.state.p);
   cfg.max_points = -1;
   EXPECT_THROW(Liko{cfg}, std::invalid_argument);
+}
+
+TEST(LikoScan, TheUpdateAndTheMapDoNotDependOnTheThreadCount) {
+  // The per-point work (insertion covariances, each iterate's transform, match and residual
+  // row) runs in chunks on whichever thread takes them; the sums run in point order. One
+  // thread (all rows on the caller) and four (more than this machine's cores) must agree
+  // bit for bit, with the extrinsic estimated (18-dim rows) or not (12).
+  const std::vector<ScenePlane> room = boxRoom(Vec3(-5, -4, -1.2), Vec3(7, 5, 2.5));
+  ScanCase serial(room, 1), parallel(room, 4);
+  ASSERT_GT(serial.points_imu.size(), 1000u);  // many chunks of the pool's 128 points
+  const std::vector<Plane> a = serial.map.planes(), b = parallel.map.planes();
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_GT(a.size(), 10u);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].normal, b[i].normal);
+    EXPECT_EQ(a[i].center, b[i].center);
+    EXPECT_EQ(a[i].covariance, b[i].covariance);
+  }
+  State prior;
+  prior.R = serial.truth.R * so3::Exp(Vec3(0.01, -0.015, 0.03));
+  prior.p = serial.truth.t + Vec3(0.08, -0.06, 0.04);
+  for (const bool extrinsic : {false, true}) {
+    LikoConfig cfg;
+    cfg.max_points = 0;
+    cfg.estimate_extrinsic = extrinsic;
+    StateCovariance P = ScanCase::prior(0.1, 0.05);
+    if (extrinsic) P.block<6, 6>(I::kRLidar, I::kRLidar) = 1e-4 * Mat6::Identity();
+    const Liko liko(cfg);
+    const LikoResult r1 = liko.update(prior, P, serial.points_imu, &serial.map, {});
+    const LikoResult r4 = liko.update(prior, P, parallel.points_imu, &parallel.map, {});
+    const LikoResult again = liko.update(prior, P, parallel.points_imu, &parallel.map, {});
+    ASSERT_TRUE(r1.lidar_used);
+    EXPECT_GT(r1.iterations, 1);  // re-association on a moved iterate is covered too
+    for (const LikoResult* r : {&r4, &again}) {
+      EXPECT_EQ(r->iterations, r1.iterations);
+      EXPECT_EQ(r->matched_points, r1.matched_points);
+      EXPECT_EQ(r->position_information, r1.position_information);
+      EXPECT_EQ(r->state.p, r1.state.p);
+      EXPECT_EQ(r->state.R, r1.state.R);
+      EXPECT_EQ(r->state.T_imu_lidar.t, r1.state.T_imu_lidar.t);
+      EXPECT_EQ(r->covariance, r1.covariance);
+    }
+  }
 }
 
 TEST(LikoScan, ACorridorIsDegenerateAlongItsAxis) {

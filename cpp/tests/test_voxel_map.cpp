@@ -192,6 +192,41 @@ TEST(VoxelMap, ResultsDoNotDependOnThreadsOrBackgroundTiming) {
   }
 }
 
+TEST(VoxelMap, AKeptVoxelLookupGivesTheSameMatchesAndIsDroppedOnceThePlanesChange) {
+  const Probe probe = probeScan(baseConfig(), 9);
+  VoxelMapConfig cfg = baseConfig();
+  cfg.background_refit = false;
+  VoxelMap map(cfg);
+  buildRoom(map, 2, 5);
+  const auto same = [](const PlaneMatch& a, const PlaneMatch& b) {
+    return a.found == b.found && a.normal == b.normal && a.center == b.center && a.residual == b.residual &&
+           a.variance == b.variance;
+  };
+  // Each point with its own lookup, then again with it (kept), then with its neighbour's.
+  std::vector<VoxelLookup> lookups(probe.points.size());
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < probe.points.size(); ++i) {
+    const PlaneMatch plain = map.match(probe.points[i], probe.covs[i]);
+    ASSERT_TRUE(same(map.match(probe.points[i], probe.covs[i], lookups[i]), plain)) << i;
+    const VoxelLookup first = lookups[i];
+    ASSERT_TRUE(same(map.match(probe.points[i], probe.covs[i], lookups[i]), plain)) << i;
+    kept += first.planes != nullptr && lookups[i].planes == first.planes;
+    VoxelLookup neighbours = lookups[i == 0 ? 0 : i - 1];
+    ASSERT_TRUE(same(map.match(probe.points[i], probe.covs[i], neighbours), plain)) << i;
+  }
+  EXPECT_GT(kept, probe.points.size() / 2);
+  // New planes: the old lookups are not used (their voxels' planes were replaced).
+  buildRoom(map, 1, 11);
+  const std::vector<PlaneMatch> fresh = map.match(probe.points, probe.covs);
+  std::size_t changed = 0;
+  for (std::size_t i = 0; i < probe.points.size(); ++i) {
+    const VoxelLookup stale = lookups[i];
+    ASSERT_TRUE(same(map.match(probe.points[i], probe.covs[i], lookups[i]), fresh[i])) << i;
+    changed += stale.version != lookups[i].version;
+  }
+  EXPECT_EQ(changed, probe.points.size());
+}
+
 TEST(VoxelMap, MatchingDuringABackgroundRefitSeesOnlyPublishedPlanes) {
   const Probe probe = probeScan(baseConfig(), 8);
   VoxelMapConfig bg = baseConfig(), sync = baseConfig();

@@ -22,6 +22,24 @@ Vec3 canonicalSign(Vec3 v) {
   return v(k) < 0.0 ? Vec3(-v) : v;
 }
 
+/// body(begin, end) over [0, n): on the map's matching threads when there is a map.
+void forEachChunk(const VoxelMap* map, std::size_t n, const ChunkPool::Body& body) {
+  if (map != nullptr) {
+    map->forEachChunk(n, body);
+  } else if (n > 0) {
+    body(0, n);
+  }
+}
+
+/// One point's residual row at an iterate (unused: no plane matched, or no variance left).
+struct PointRow {
+  VoxelLookup lookup;  ///< where the last iterate found the point's voxel
+  bool used = false;
+  double variance = 0.0;
+  Vec3 normal = Vec3::Zero();
+  PointToPlaneJacobian J;
+};
+
 }  // namespace
 
 void LegVelocityConfig::validate() const {
@@ -71,15 +89,21 @@ LikoResult Liko::update(const State& prior, const StateCovariance& P, const std:
   const bool have_map = map != nullptr && map->numPlanes() > 0 && !points_imu.empty();
   if (!have_map && legs.empty()) return result;
 
-  // Per point, once: the LiDAR-frame coordinates and the IMU-frame noise of the return.
+  // Per point, once: the LiDAR-frame coordinates and the IMU-frame noise of the return. This
+  // and each iterate's rows are computed in chunks on the map's matching threads, each point
+  // into its own slot; the sums over points below run serially in point order, so the result
+  // does not depend on the thread count or timing.
+  const VoxelMap* pool = have_map ? map : nullptr;
   const Pose T_lidar_imu = prior.T_imu_lidar.inverse();
-  std::vector<Vec3> p_lidar(points_imu.size());
-  std::vector<Mat3> cov_imu(points_imu.size());
-  for (std::size_t i = 0; i < points_imu.size(); ++i) {
-    p_lidar[i] = T_lidar_imu * points_imu[i];
+  std::vector<Vec3> p_lidar(have_map ? points_imu.size() : 0);
+  std::vector<Mat3> cov_imu(p_lidar.size());
+  forEachChunk(pool, p_lidar.size(), [&](std::size_t begin, std::size_t end) {
     const Mat3& Rbl = prior.T_imu_lidar.R;
-    cov_imu[i] = Rbl * rangeBearingCovariance(p_lidar[i], config_.point_noise) * Rbl.transpose();
-  }
+    for (std::size_t i = begin; i < end; ++i) {
+      p_lidar[i] = T_lidar_imu * points_imu[i];
+      cov_imu[i] = Rbl * rangeBearingCovariance(p_lidar[i], config_.point_noise) * Rbl.transpose();
+    }
+  });
   // The pose uncertainty matching tolerates: the prior's at the first iterate, then the
   // posterior of the last step (a far point would otherwise accept planes metres away).
   Mat3 P_rot = P.block<3, 3>(I::kR, I::kR), P_pos = P.block<3, 3>(I::kP, I::kP);
@@ -107,40 +131,44 @@ LikoResult Liko::update(const State& prior, const StateCovariance& P, const std:
     result.legs.push_back(health);
   }
 
-  // Per-iterate buffers, allocated once.
-  std::vector<Vec3> p_world(points_imu.size());
-  std::vector<Mat3> cov_match(points_imu.size());
-  std::vector<Mat3> cov_pose(points_imu.size());
-  std::vector<std::pair<PointToPlaneJacobian, double>> terms;
-  terms.reserve(points_imu.size());
+  std::vector<PointRow> rows(p_lidar.size());  // per iterate, allocated once
   State x = prior;
   for (int iter = 0; iter < config_.max_iterations; ++iter) {
     ReducedInformation info(m);
     if (have_map) {
       // Transform with the current iterate and re-associate (the planes near the new pose).
       const Pose T_wi = x.pose();
-      for (std::size_t i = 0; i < points_imu.size(); ++i) {
-        const Vec3 p_b = x.T_imu_lidar * p_lidar[i];
-        p_world[i] = T_wi * p_b;
-        // Matching tolerates the pose uncertainty (as VoxelMap, worldPointCovariance): the
-        // point's own noise plus the pose part. The residual's variance does not include the
-        // pose part (the state carries it), so it is kept apart to be taken off again.
-        cov_pose[i] = poseUncertaintyCovariance(x.R, p_b, P_rot, P_pos);
-        cov_match[i] = cov_pose[i];
-        cov_match[i].noalias() += x.R * cov_imu[i] * x.R.transpose();
-      }
-      const std::vector<PlaneMatch> matches = map->match(p_world, cov_match);
-      // Pass 1: the matched residuals and the LiDAR position information H_pᵀR⁻¹H_p.
-      terms.clear();
+      forEachChunk(pool, rows.size(), [&](std::size_t begin, std::size_t end) {
+        for (std::size_t i = begin; i < end; ++i) {
+          PointRow& row = rows[i];
+          row.used = false;
+          const Vec3 p_b = x.T_imu_lidar * p_lidar[i];
+          // Matching tolerates the pose uncertainty (as VoxelMap, worldPointCovariance): the
+          // point's own noise plus the pose part. The residual's variance does not include the
+          // pose part (the state carries it), so it is kept apart to be taken off again.
+          const Mat3 cov_pose = poseUncertaintyCovariance(x.R, p_b, P_rot, P_pos);
+          Mat3 cov_match = cov_pose;
+          cov_match.noalias() += x.R * cov_imu[i] * x.R.transpose();
+          // The point's voxel at the last iterate, or else its neighbour's in the scan.
+          if (row.lookup.version == 0 && i > begin) row.lookup = rows[i - 1].lookup;
+          const PlaneMatch match = map->match(T_wi * p_b, cov_match, row.lookup);
+          if (!match.found) continue;
+          const Vec3& n = match.normal;
+          const double var = match.variance - n.dot(cov_pose * n);
+          if (!(var > 1e-12)) continue;
+          row.used = true;
+          row.variance = var;
+          row.normal = n;
+          row.J = pointToPlane(p_lidar[i], T_wi, x.T_imu_lidar, n, match.center);
+        }
+      });
+      // Pass 1: the LiDAR position information H_pᵀR⁻¹H_p of the matched rows.
       Mat3 info_p = Mat3::Zero();
-      for (std::size_t i = 0; i < matches.size(); ++i) {
-        const PlaneMatch& match = matches[i];
-        if (!match.found) continue;
-        const Vec3& n = match.normal;
-        const double var = match.variance - n.dot(cov_pose[i] * n);
-        if (!(var > 1e-12)) continue;
-        terms.emplace_back(pointToPlane(p_lidar[i], T_wi, x.T_imu_lidar, n, match.center), var);
-        info_p.noalias() += n * n.transpose() / var;
+      int matched = 0;
+      for (const PointRow& row : rows) {
+        if (!row.used) continue;
+        info_p.noalias() += row.normal * row.normal.transpose() / row.variance;
+        ++matched;
       }
       const Eigen::SelfAdjointEigenSolver<Mat3> eig(info_p);
       result.position_information = eig.eigenvalues();
@@ -163,7 +191,10 @@ LikoResult Liko::update(const State& prior, const StateCovariance& P, const std:
       Eigen::Matrix<double, 12, 12> A_pt = Eigen::Matrix<double, 12, 12>::Zero();
       Eigen::Matrix<double, 12, 1> b_pt = Eigen::Matrix<double, 12, 1>::Zero();
       Eigen::Matrix<double, 1, 12> h = Eigen::Matrix<double, 1, 12>::Zero();
-      for (const auto& [J, var] : terms) {
+      for (const PointRow& row : rows) {
+        if (!row.used) continue;
+        const PointToPlaneJacobian& J = row.J;
+        const double var = row.variance;
         h.head<3>() = J.d_position * keep;
         h.segment<3>(3) = J.d_rotation;
         if (kel >= 0) {
@@ -183,7 +214,7 @@ LikoResult Liko::update(const State& prior, const StateCovariance& P, const std:
           if (blocks[j] >= 0) A_l.block<3, 3>(blocks[i], blocks[j]) = A_pt.block<3, 3>(3 * i, 3 * j);
         }
       }
-      result.matched_points = static_cast<int>(terms.size());
+      result.matched_points = matched;
       result.lidar_used = result.matched_points >= config_.min_matches;
       if (result.lidar_used) {
         info.A += A_l;
@@ -223,12 +254,15 @@ void Liko::insertIntoMap(VoxelMap& map, const std::vector<Vec3>& points_imu, con
   const Mat3 P_rot = P.block<3, 3>(I::kR, I::kR), P_pos = P.block<3, 3>(I::kP, I::kP);
   std::vector<Vec3> points(points_imu.size());
   std::vector<Mat3> covs(points_imu.size());
-  for (std::size_t i = 0; i < points_imu.size(); ++i) {
+  // On the map's matching threads (idle now), each point into its own slot.
+  map.forEachChunk(points_imu.size(), [&](std::size_t begin, std::size_t end) {
     const Mat3& Rbl = x.T_imu_lidar.R;
-    const Mat3 cov_b = Rbl * rangeBearingCovariance(T_lidar_imu * points_imu[i], config_.point_noise) * Rbl.transpose();
-    points[i] = x.R * points_imu[i] + x.p;
-    covs[i] = worldPointCovariance(x.R, points_imu[i], cov_b, P_rot, P_pos);
-  }
+    for (std::size_t i = begin; i < end; ++i) {
+      const Mat3 cov_b = Rbl * rangeBearingCovariance(T_lidar_imu * points_imu[i], config_.point_noise) * Rbl.transpose();
+      points[i] = x.R * points_imu[i] + x.p;
+      covs[i] = worldPointCovariance(x.R, points_imu[i], cov_b, P_rot, P_pos);
+    }
+  });
   map.insert(std::move(points), std::move(covs));
 }
 

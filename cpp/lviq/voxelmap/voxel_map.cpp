@@ -114,13 +114,18 @@ void VoxelMap::takeShards() {
 
 void VoxelMap::addAndRefitShard(std::size_t s) {
   Shard& shard = shards_[s];
+  // Neighbouring returns of a scan often share a voxel: the last one is tried before the hash.
+  Voxel* voxel = nullptr;
   for (std::uint32_t i : by_shard_[s]) {
-    auto& slot = shard[input_keys_[i]];
-    if (!slot) slot = std::make_unique<Voxel>(input_keys_[i], config_.voxel_size);
-    Voxel& voxel = *slot;
-    if (voxel.tree.add(input_points_[i], input_covs_[i], config_) && !voxel.queued) {
-      voxel.queued = true;
-      dirty_[s].push_back(&voxel);
+    const VoxelKey& key = input_keys_[i];
+    if (voxel == nullptr || voxel->key != key) {
+      auto& slot = shard[key];
+      if (!slot) slot = std::make_unique<Voxel>(key, config_.voxel_size);
+      voxel = slot.get();
+    }
+    if (voxel->tree.add(input_points_[i], input_covs_[i], config_) && !voxel->queued) {
+      voxel->queued = true;
+      dirty_[s].push_back(voxel);
     }
   }
   for (Voxel* voxel : dirty_[s]) {
@@ -141,6 +146,7 @@ void VoxelMap::insertScan(const std::vector<Vec3>& points_lidar, const Pose& T_w
 }
 
 void VoxelMap::publish() {
+  ++published_version_;
   for (auto& list : dirty_) {
     for (Voxel* voxel : list) {
       voxel->queued = false;
@@ -177,6 +183,7 @@ std::size_t VoxelMap::removeFarFrom(const Vec3& position, double radius) {
   const double reach = radius * (1.0 + config_.eviction_slack);
   if (swept_ && sweep_reach_ + moved <= reach * (1.0 - 1e-9) - 1e-9) return 0;
   waitForBackgroundWork();
+  ++published_version_;
   std::size_t removed = 0;
   const double r2 = radius * radius;
   double reach2 = 0.0;
@@ -202,11 +209,15 @@ std::size_t VoxelMap::removeFarFrom(const Vec3& position, double radius) {
   return removed;
 }
 
-void VoxelMap::bestInVoxel(const VoxelKey& key, const Vec3& p, const Mat3& cov, PlaneMatch& best,
-                           double& best_prob) const {
+const std::vector<Plane>* VoxelMap::publishedPlanes(const VoxelKey& key) const {
   const auto it = published_.find(key);
-  if (it == published_.end()) return;
-  for (const Plane& plane : it->second) {
+  return it == published_.end() ? nullptr : &it->second;
+}
+
+void VoxelMap::bestOf(const std::vector<Plane>* planes, const Vec3& p, const Mat3& cov, PlaneMatch& best,
+                      double& best_prob) const {
+  if (planes == nullptr) return;
+  for (const Plane& plane : *planes) {
     const double dist = plane.signedDistance(p);
     const double in_plane2 = (p - plane.center).squaredNorm() - dist * dist;
     // The plane's extent is √λ2 (Plane::radius), compared squared.
@@ -221,14 +232,25 @@ void VoxelMap::bestInVoxel(const VoxelKey& key, const Vec3& p, const Mat3& cov, 
   }
 }
 
-PlaneMatch VoxelMap::match(const Vec3& p, const Mat3& cov) const { return matchOne(p, cov); }
+PlaneMatch VoxelMap::match(const Vec3& p, const Mat3& cov) const { return matchOne(p, cov, nullptr); }
 
-PlaneMatch VoxelMap::matchOne(const Vec3& p, const Mat3& cov) const {
+PlaneMatch VoxelMap::match(const Vec3& p, const Mat3& cov, VoxelLookup& lookup) const {
+  return matchOne(p, cov, &lookup);
+}
+
+PlaneMatch VoxelMap::matchOne(const Vec3& p, const Mat3& cov, VoxelLookup* lookup) const {
   PlaneMatch best;
   if (!p.allFinite() || !cov.allFinite()) return best;
   double best_prob = 0.0;
   const VoxelKey key = VoxelKey::of(p, config_.voxel_size);
-  bestInVoxel(key, p, cov, best, best_prob);
+  const std::vector<Plane>* planes;
+  if (lookup != nullptr && lookup->version == published_version_ && lookup->key == key) {
+    planes = lookup->planes;
+  } else {
+    planes = publishedPlanes(key);
+    if (lookup != nullptr) *lookup = {key, planes, published_version_};
+  }
+  bestOf(planes, p, cov, best, best_prob);
   if (best.found) return best;
   // A point near a face may belong to the plane of the voxel beyond it.
   const Vec3 frac = p / config_.voxel_size - Vec3(key.x, key.y, key.z);
@@ -237,7 +259,7 @@ PlaneMatch VoxelMap::matchOne(const Vec3& p, const Mat3& cov) const {
     if (step == 0) continue;
     VoxelKey near = key;
     (axis == 0 ? near.x : axis == 1 ? near.y : near.z) += step;
-    bestInVoxel(near, p, cov, best, best_prob);
+    bestOf(publishedPlanes(near), p, cov, best, best_prob);
   }
   return best;
 }
@@ -249,11 +271,14 @@ std::vector<PlaneMatch> VoxelMap::match(const std::vector<Vec3>& points, const s
   }
   std::vector<PlaneMatch> out(points.size());
   // Each point's match is its own (published planes only): the same whoever computes it.
-  pool_.run(points.size(), kMatchChunk, [&](std::size_t begin, std::size_t end) {
-    for (std::size_t i = begin; i < end; ++i) out[i] = matchOne(points[i], covs[i]);
+  forEachChunk(points.size(), [&](std::size_t begin, std::size_t end) {
+    VoxelLookup lookup;  // neighbouring points often share a voxel
+    for (std::size_t i = begin; i < end; ++i) out[i] = matchOne(points[i], covs[i], &lookup);
   });
   return out;
 }
+
+void VoxelMap::forEachChunk(std::size_t n, const ChunkPool::Body& body) const { pool_.run(n, kMatchChunk, body); }
 
 std::size_t VoxelMap::numVoxels() const {
   background_.wait();  // the job may be adding voxels

@@ -37,6 +37,16 @@ struct PlaneMatch {
   double variance = 0.0;  ///< of the residual, from the point's and the plane's covariances
 };
 
+/// Where match() found a point's voxel, kept by a caller that matches the same points again
+/// (LIKO's next iterate, where most points stay in their voxel, or the next point of a scan):
+/// passed back, it spares the hash lookup when the point is still in that voxel. A lookup
+/// made before the published planes changed is not used (it carries their version).
+struct VoxelLookup {
+  VoxelKey key;
+  const std::vector<Plane>* planes = nullptr;  ///< the voxel's published planes (null: none)
+  std::uint64_t version = 0;                   ///< 0: empty
+};
+
 class VoxelMap {
  public:
   explicit VoxelMap(VoxelMapConfig config);
@@ -54,8 +64,15 @@ class VoxelMap {
   /// The most probable plane for a world point among its voxel's planes (then, if none fits,
   /// the neighbouring voxel on each side the point lies close to), as in VoxelMap.
   PlaneMatch match(const Vec3& point_world, const Mat3& cov_world) const;
+  /// The same match, reading and updating `lookup` (see VoxelLookup); the result is the same
+  /// whatever `lookup` held.
+  PlaneMatch match(const Vec3& point_world, const Mat3& cov_world, VoxelLookup& lookup) const;
   /// match() for many points, in chunks shared by the caller and config.num_threads − 1 helpers.
   std::vector<PlaneMatch> match(const std::vector<Vec3>& points_world, const std::vector<Mat3>& covs_world) const;
+  /// body(begin, end) on chunks covering [0, n), on match()'s threads (the caller and its
+  /// helpers), for a caller whose per-point work includes matching (LIKO's residual rows). A
+  /// body that writes only its own indices gives the same result whatever the thread count.
+  void forEachChunk(std::size_t n, const ChunkPool::Body& body) const;
 
   /// Finishes the insertion in flight (taking the shards its job has not begun) and publishes its planes.
   void waitForBackgroundWork();
@@ -88,14 +105,17 @@ class VoxelMap {
   void takeShards();                    ///< addAndRefitShard on the shards not taken yet
   void addAndRefitShard(std::size_t s);
   void publish();
-  void bestInVoxel(const VoxelKey& key, const Vec3& p, const Mat3& cov, PlaneMatch& best, double& best_prob) const;
-  PlaneMatch matchOne(const Vec3& point_world, const Mat3& cov_world) const;
+  const std::vector<Plane>* publishedPlanes(const VoxelKey& key) const;  ///< null: none
+  void bestOf(const std::vector<Plane>* planes, const Vec3& p, const Mat3& cov, PlaneMatch& best,
+              double& best_prob) const;
+  PlaneMatch matchOne(const Vec3& point_world, const Mat3& cov_world, VoxelLookup* lookup) const;
 
   VoxelMapConfig config_;
   double match_radius_factor2_;
   /// The planes match() reads, per voxel: changed only on the caller's thread.
   std::unordered_map<VoxelKey, std::vector<Plane>, VoxelKeyHash> published_;
   std::size_t num_published_ = 0;  ///< Σ published_ sizes, kept by publish() and removeFarFrom()
+  std::uint64_t published_version_ = 1;  ///< changed with published_ (VoxelLookup::version)
   // A bound on the distance of every voxel centre from the position of the last full eviction
   // sweep (grown by each insert): while the robot stays within radius·(1 + eviction_slack) −
   // bound of it, no voxel can be farther than radius·(1 + eviction_slack) and the sweep is
