@@ -25,6 +25,7 @@ py::dict healthDict(const VikoHealth& h) {
   d["observations"] = h.observations;
   d["constraining_features"] = h.constraining_features;
   d["window_features"] = h.window_features;
+  d["pending_features"] = h.pending_features;
   d["window_frames"] = h.window_frames;
   d["depth_factors"] = h.depth_factors;
   d["ndt_cells"] = h.ndt_cells;
@@ -72,6 +73,8 @@ void bindVikoModule(py::module_& m) {
       .def_readwrite("max_iterations", &VikoConfig::max_iterations)
       .def_readwrite("max_solver_time", &VikoConfig::max_solver_time)
       .def_readwrite("min_features", &VikoConfig::min_features)
+      .def_readwrite("min_feature_observations", &VikoConfig::min_feature_observations)
+      .def_readwrite("function_tolerance", &VikoConfig::function_tolerance)
       .def_readwrite("min_constraining", &VikoConfig::min_constraining)
       .def_readwrite("dark_mean_intensity", &VikoConfig::dark_mean_intensity)
       .def_readwrite("max_prior_chi2", &VikoConfig::max_prior_chi2)

@@ -41,8 +41,13 @@ FeatureFrameStats FeatureManager::addFrame(SlidingWindow& window, long frame, co
     if (tracks.has_right[k] && tracks.right_normalized[k].allFinite()) obs.right = tracks.right_normalized[k];
     const auto it = features_.find(id);
     if (it != features_.end()) {
-      it->second.observations[frame] = obs;
-      addObservationFactor(window, it->second, frame);
+      Feature& f = it->second;
+      f.observations[frame] = obs;
+      if (f.inverse_depth != nullptr) {
+        addObservationFactor(window, f, frame);
+      } else {
+        enterIfObservedEnough(window, f);
+      }
       ++stats.observations;
       continue;
     }
@@ -52,17 +57,37 @@ FeatureFrameStats FeatureManager::addFrame(SlidingWindow& window, long frame, co
       ++stats.unmatched_new;
       continue;
     }
-    Feature f;
-    f.key = next_key_++;
+    Feature& f = features_[id];
     f.anchor = frame;
     f.anchor_left = obs.left;
-    f.inverse_depth = window.addFeature(f.key, frame, 1.0 / point->z());
+    f.pending_inverse_depth = 1.0 / point->z();
     f.observations[frame] = obs;
-    addObservationFactor(window, f, frame);
-    features_.emplace(id, std::move(f));
+    enterIfObservedEnough(window, f);
     ++stats.new_features;
   }
   return stats;
+}
+
+bool FeatureManager::enterIfObservedEnough(SlidingWindow& window, Feature& f) {
+  if (f.inverse_depth != nullptr) return true;
+  // A young window cannot hold min_observations frames yet: its first frames' features enter
+  // with what it has (else a window restarted after a failure could never solve).
+  const int needed = std::min(config_.min_observations, window.numFrames());
+  if (static_cast<int>(f.observations.size()) < needed) return false;
+  f.key = next_key_++;
+  f.inverse_depth = window.addFeature(f.key, f.anchor, f.pending_inverse_depth);
+  for (const auto& [frame, o] : f.observations) addObservationFactor(window, f, frame);
+  return true;
+}
+
+bool FeatureManager::inWindow(int64_t track) const {
+  const auto it = features_.find(track);
+  return it != features_.end() && it->second.inverse_depth != nullptr;
+}
+
+int FeatureManager::numFeatures() const {
+  return static_cast<int>(
+      std::count_if(features_.begin(), features_.end(), [](const auto& x) { return x.second.inverse_depth != nullptr; }));
 }
 
 void FeatureManager::addObservationFactor(SlidingWindow& window, Feature& f, long frame) {
@@ -98,17 +123,20 @@ void FeatureManager::addFeatureFactor(SlidingWindow& window, int64_t track, long
   f.has_extra = true;
 }
 
-std::optional<Vec3> FeatureManager::pointWorld(const SlidingWindow& window, int64_t track) const {
-  const auto it = features_.find(track);
-  if (it == features_.end()) return std::nullopt;
-  const Feature& f = it->second;
+Vec3 FeatureManager::pointWorld(const SlidingWindow& window, const Feature& f) const {
   const Pose T_w_c = readPose(window.frameById(f.anchor).pose.data()) * leftExtrinsic();
-  return T_w_c * (bearing(f.anchor_left) / *f.inverse_depth);
+  const double lambda = f.inverse_depth != nullptr ? *f.inverse_depth : f.pending_inverse_depth;
+  return T_w_c * (bearing(f.anchor_left) / lambda);
+}
+
+std::optional<Vec3> FeatureManager::pointWorld(const SlidingWindow& window, int64_t track) const {
+  if (!inWindow(track)) return std::nullopt;
+  return pointWorld(window, features_.at(track));
 }
 
 std::optional<std::pair<Vec2, long>> FeatureManager::anchorOf(int64_t track) const {
   const auto it = features_.find(track);
-  if (it == features_.end()) return std::nullopt;
+  if (it == features_.end() || it->second.inverse_depth == nullptr) return std::nullopt;
   return std::make_pair(it->second.anchor_left, it->second.anchor);
 }
 
@@ -125,7 +153,7 @@ bool FeatureManager::hasExtraFactor(int64_t track) const {
 int FeatureManager::numConstraining(long frame) const {
   int n = 0;
   for (const auto& [id, f] : features_) {
-    if (f.observations.size() >= 2 && f.observations.count(frame)) ++n;
+    if (f.inverse_depth != nullptr && f.observations.size() >= 2 && f.observations.count(frame)) ++n;
   }
   return n;
 }
@@ -139,7 +167,8 @@ int FeatureManager::removeOutliers(SlidingWindow& window) {
   };
   std::vector<int64_t> outliers;
   for (const auto& [id, f] : features_) {
-    const Vec3 p_w = *pointWorld(window, id);
+    if (f.inverse_depth == nullptr) continue;  // pending: not solved
+    const Vec3 p_w = pointWorld(window, f);
     double worst = *f.inverse_depth > 0.0 ? 0.0 : INFINITY;  // behind the anchor camera
     for (const auto& [frame, obs] : f.observations) {
       const Pose T_w_b = readPose(window.frameById(frame).pose.data());
@@ -168,7 +197,7 @@ void FeatureManager::marginalizeOldest(SlidingWindow& window) {
   const long oldest = window.frame(0).id;
   std::map<int64_t, Vec3> points;
   for (const auto& [id, f] : features_) {
-    if (f.anchor == oldest) points[id] = *pointWorld(window, id);
+    if (f.anchor == oldest) points[id] = pointWorld(window, f);
   }
   window.marginalizeOldest();
   forgetFrame(oldest);
@@ -179,7 +208,7 @@ void FeatureManager::dropSecondNewest(SlidingWindow& window) {
   const long second = window.frame(window.numFrames() - 2).id;
   std::map<int64_t, Vec3> points;
   for (const auto& [id, f] : features_) {
-    if (f.anchor == second) points[id] = *pointWorld(window, id);
+    if (f.anchor == second) points[id] = pointWorld(window, f);
   }
   window.dropSecondNewest();
   forgetFrame(second);
@@ -199,11 +228,11 @@ void FeatureManager::reanchor(SlidingWindow& window, const std::map<int64_t, Vec
       const Vec3 p_c = (readPose(window.frameById(anchor).pose.data()) * T_b_cl).inverse() * p_w;
       const bool constrained = obs.right || f.observations.size() >= 2;
       if (constrained && p_c.z() > config_.triangulation.min_depth) {
-        f.key = next_key_++;
         f.anchor = anchor;
         f.anchor_left = obs.left;
-        f.inverse_depth = window.addFeature(f.key, anchor, 1.0 / p_c.z());
-        for (const auto& [frame, o] : f.observations) addObservationFactor(window, f, frame);
+        f.inverse_depth = nullptr;  // the window took the old λ
+        f.pending_inverse_depth = 1.0 / p_c.z();
+        enterIfObservedEnough(window, f);
         kept = true;
       }
     }
@@ -226,7 +255,9 @@ std::vector<WindowFactor> FeatureManager::factors() const {
 
 std::vector<double*> FeatureManager::inverseDepthBlocks() const {
   std::vector<double*> out;
-  for (const auto& [id, f] : features_) out.push_back(f.inverse_depth);
+  for (const auto& [id, f] : features_) {
+    if (f.inverse_depth != nullptr) out.push_back(f.inverse_depth);
+  }
   return out;
 }
 

@@ -11,6 +11,14 @@
 // the feature's λ with it; the feature is re-anchored in its earliest remaining observation
 // at the depth its solved 3D point has there, and its remaining observations are re-added.
 // A feature whose reprojection error after a solve exceeds the gate is removed for good.
+//
+// Selection (VINS-Fusion's rule of optimising only features seen often enough): a feature
+// enters the window (its λ block and the factors of all its observations) once it has been
+// observed in `min_observations` window frames (or in every frame of a window that holds
+// fewer, so that a new window can start); until then it is pending, its observations
+// recorded and its stereo depth kept. A feature seen in one or two frames adds a block and
+// residuals that constrain little (none the pose, when seen once) and cost a solve as much as
+// any other. Re-anchoring applies the same rule to the remaining observations.
 #include <ceres/ceres.h>
 
 #include <cstdint>
@@ -32,6 +40,8 @@ struct FeatureManagerConfig {
   VisualFactorOptions factor;          ///< pixel σ, Huber δ (in σ), focal lengths
   TriangulationOptions triangulation;  ///< depth range and ray angle of a stereo initialisation
   double max_reprojection_error = 3.0;  ///< px (left or right image): larger after a solve = outlier
+  /// Window frames that must have observed a feature before it enters the window (1: at once).
+  int min_observations = 1;
 };
 
 /// A factor added to the window, as the manager remembers it.
@@ -72,9 +82,14 @@ class FeatureManager {
   /// The inverse-depth blocks of the features in the window.
   std::vector<double*> inverseDepthBlocks() const;
 
-  bool inWindow(int64_t track) const { return features_.count(track) > 0; }
-  int numFeatures() const { return static_cast<int>(features_.size()); }
-  /// Features seen in `frame` and in at least one other window frame (they constrain its pose).
+  /// Whether the feature is in the window (not pending, not rejected).
+  bool inWindow(int64_t track) const;
+  /// Features in the window (pending ones not counted).
+  int numFeatures() const;
+  /// Features waiting for their min_observations-th observation.
+  int numPending() const { return static_cast<int>(features_.size()) - numFeatures(); }
+  /// Features in the window seen in `frame` and in at least one other window frame (they
+  /// constrain its pose).
   int numConstraining(long frame) const;
   /// Whether the feature already has an extra factor (depth consistency).
   bool hasExtraFactor(int64_t track) const;
@@ -89,12 +104,18 @@ class FeatureManager {
     long key = 0;           ///< the window's feature id (new at each re-anchoring)
     long anchor = 0;        ///< window frame id
     Vec2 anchor_left;       ///< undistorted normalized left observation in the anchor
-    double* inverse_depth = nullptr;
+    double* inverse_depth = nullptr;  ///< the window's block; null while pending
+    double pending_inverse_depth = 0.0;  ///< the anchor's inverse depth while pending
     std::map<long, StereoObservation> observations;  ///< by frame id, the anchor's included
     std::vector<std::pair<long, WindowFactor>> factors;  ///< (owning frame, factor)
     bool has_extra = false;
   };
 
+  /// Puts a pending feature with enough observations into the window (its λ and every
+  /// observation's factor). Returns whether it is in the window.
+  bool enterIfObservedEnough(SlidingWindow& window, Feature& f);
+  /// The feature's point in the world (from its λ, or its pending depth).
+  Vec3 pointWorld(const SlidingWindow& window, const Feature& f) const;
   /// Adds the reprojection factor of observation `frame` of `f`.
   void addObservationFactor(SlidingWindow& window, Feature& f, long frame);
   /// Re-anchors features whose λ the window removed, from their world points.

@@ -39,6 +39,9 @@ VikoModule::VikoModule(const VikoConfig& config, const PinholeRadtanCamera& cam0
     feet_ = std::make_unique<FootFactorManager>(*robot, config.foot_noise);
   }
   if (config.window_size < 3) throw std::invalid_argument("VikoConfig.window_size must be at least 3");
+  if (config.min_feature_observations < 1 || config.min_feature_observations > config.window_size) {
+    throw std::invalid_argument("VikoConfig.min_feature_observations must be in [1, window_size]");
+  }
   if (!(config.pixel_sigma > 0.0) || !(config.huber_px > 0.0)) {
     throw std::invalid_argument("VikoConfig: pixel_sigma and huber_px must be positive");
   }
@@ -236,6 +239,7 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
     fc.factor.right_focal = Vec2(cam1_.fx(), cam1_.fy());
     fc.triangulation = config_.triangulation;
     fc.max_reprojection_error = config_.max_reprojection_error;
+    fc.min_observations = config_.min_feature_observations;
     features_ = std::make_unique<FeatureManager>(fc, T_b_cl_.data(), T_b_cr_.data());
   }
   // Held extrinsics follow the filter's; estimated ones are the window's own after its first
@@ -309,6 +313,7 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
   h.final_cost = summary.final_cost;
   h.solve_ms = msSince(ts);
   h.window_features = features_->numFeatures();
+  h.pending_features = features_->numPending();
   if (!summary.IsSolutionUsable() || !std::isfinite(summary.final_cost)) {
     return fail(result, "the window solve failed: " + summary.message);
   }

@@ -68,15 +68,18 @@ struct VikoConfig {
   double huber_px = 1.5;                ///< px, Huber threshold of eq. 6's ρ
   double max_reprojection_error = 3.0;  ///< px, outlier gate after a solve
   int max_iterations = 6;               ///< per solve (a second, shorter one polishes after outliers)
-  /// A solve stops once an iteration lowers the cost by less than this fraction (Ceres'
-  /// default). With it every solve runs to the iteration cap although nearly all of the cost's
-  /// decrease is in the first steps; 1e-3 stops there (4 instead of 10 iterations per frame on
-  /// campus_trot) at the same ATE over a common alignment span, but it changes the bench's
-  /// first-500-poses figure (docs/viko.md "Stopping rule").
-  double function_tolerance = 1e-6;
+  /// A solve stops once an iteration lowers the cost by less than this fraction. Ceres' default
+  /// (1e-6) ran every solve to the iteration cap although nearly all of the cost's decrease is
+  /// in the first steps; 1e-3 stops there (4 instead of 10 iterations per frame on campus_trot)
+  /// at the same ATE over a common alignment span (docs/viko.md "Stopping rule").
+  double function_tolerance = 1e-3;
   /// s per solve. A time limit makes the result depend on the machine's load (not
   /// deterministic); the iteration cap bounds the time instead unless real time asks for one.
   double max_solver_time = 1e6;
+  /// Window frames that must have seen a feature before it enters the solve (FeatureManager's
+  /// selection, after VINS-Fusion's; 1: every stereo-triangulated track at once). 3 halves the
+  /// window's features on campus_trot at the same ATE (docs/viko.md "Fewer residuals").
+  int min_feature_observations = 3;
   int min_features = 20;                ///< tracked features below which a frame is not used
   int min_constraining = 12;            ///< features seen in the newest and an older frame
   double dark_mean_intensity = 20.0;    ///< mean grey level below which an image is called dark
@@ -99,6 +102,7 @@ struct VikoHealth {
   int observations = 0;          ///< reprojection factors added for this frame
   int constraining_features = 0; ///< newest-frame features with an older observation
   int window_features = 0;
+  int pending_features = 0;      ///< tracked, not yet seen in min_feature_observations frames
   int window_frames = 0;
   int depth_factors = 0;         ///< depth-consistency factors added for this frame
   int ndt_cells = 0;

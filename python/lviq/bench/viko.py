@@ -60,7 +60,8 @@ def main(argv=None) -> int:
     print(f"  depth consistency (SEEDS + NDT)    {percentiles(col('depth_ms'))}   "
           f"{len(world_points)} points, {np.mean(col('depth_factors')):.0f} factors/frame")
     print(f"  window solve (incl. outlier gate)  {percentiles(col('solve_ms'))}   "
-          f"{np.mean(col('solve_iterations')):.1f} iterations, {np.mean(col('window_features')):.0f} features")
+          f"{np.mean(col('solve_iterations')):.1f} iterations, {np.mean(col('window_features')):.0f} features "
+          f"(+{np.mean(col('pending_features')):.0f} pending)")
     print(f"    of which Ceres' setup            {percentiles(col('solve_setup_ms'))}")
     print(f"    of which Jacobians               {percentiles(col('solve_jacobian_ms'))}")
     print(f"    of which linear solves           {percentiles(col('solve_linear_ms'))}")
