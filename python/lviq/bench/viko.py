@@ -7,6 +7,16 @@ static initialisation, `--repeats` times. EuRoC has no LiDAR: depth consistency 
 median and p95 over the frames that were solved.
 
     python -m lviq.bench.viko [--data DIR] [--repeats 3] [--scans 3]
+
+With `--recording DIR` (a simulator scenario such as ~/.cache/lviq/sim/campus_trot) it runs
+instead a whole-estimator mode on DIR/recording.mcap fed from memory (`run_mode_from_memory`:
+the reader does not compete for the cores) and prints the per-frame split of the VIKO steps
+from the health record, the CPU seconds per recording second, the feeding's realtime factor and
+the ATE aligned on the first `--align-seconds` and on all poses (a span in seconds is fair to
+modes of any pose rate; docs/viko.md "Stopping rule"):
+
+    python -m lviq.bench.viko --recording ~/.cache/lviq/sim/campus_trot [--mode full]
+        [--max-seconds S] [--set viko.function_tolerance=1e-6 ...]
 """
 
 from __future__ import annotations
@@ -21,12 +31,63 @@ from lviq import viko
 from lviq.bench.vision import DEFAULT_DATA, T_CAM_LIDAR, percentiles, synthetic_scans
 
 
+def on_recording(recording: Path, mode: str, max_seconds, overrides, align_seconds: float) -> int:
+    """The per-frame VIKO split of an estimator run on a recording (module docstring)."""
+    import os
+
+    from lviq.bench.child_run import run_mode_from_memory
+    from lviq.eval import EvalSettings, evaluate
+    from lviq.trajectory import read_tum
+
+    if not (recording / "recording.mcap").is_file():
+        print(f"bench viko: no recording.mcap in {recording}", file=sys.stderr)
+        return 1
+    load0 = os.getloadavg()[0]
+    run = run_mode_from_memory(recording, mode, max_seconds, tuple(overrides))
+    load1 = os.getloadavg()[0]
+    solved = [k for k, u in enumerate(run.health.get("viko_updated", [])) if u == 1]
+    def col(name):
+        values = np.asarray(run.health.get(name, []))[solved]
+        return list(values[np.isfinite(values)])
+    print(f"viko bench: {recording.name} mode {mode}, {run.recording_seconds:.1f} s recorded, {len(solved)} frames "
+          f"solved, 1-min load {load0:.1f} -> {load1:.1f}")
+    for label, name in [("front end (worker thread)", "viko_front_end"), ("depth consistency", "viko_depth"),
+                        ("solve + covariance + slide", "viko_solve")]:
+        if run.timings.get(name):
+            print(f"  {label:34s} {percentiles(run.timings[name])}")
+    for label, name in [("window solve (incl. outlier gate)", "solve_ms"), ("  of which Ceres' setup", "solve_setup_ms"),
+                        ("  of which Jacobians", "solve_jacobian_ms"), ("  of which linear solves", "solve_linear_ms"),
+                        ("covariance", "covariance_ms"), ("slide", "slide_ms")]:
+        if col(name):
+            print(f"  {label:34s} {percentiles(col(name))}")
+    if col("solve_iterations"):
+        print(f"  median {np.median(col('solve_iterations')):.0f} iterations, "
+              f"{np.median(col('window_features')):.0f} window features per frame")
+    print(f"  CPU {run.cpu_seconds / run.recording_seconds:.2f} s per recording s, "
+          f"realtime {run.realtime_factor:.2f}x (fed from memory)")
+    gt_path = recording / "groundtruth.tum"
+    if gt_path.is_file():
+        gt = read_tum(gt_path)
+        for label, settings in [(f"first {align_seconds:g} s aligned", EvalSettings(align="first_seconds",
+                                                                                   seconds_to_align=align_seconds)),
+                                ("all poses aligned", EvalSettings(align="all"))]:
+            print(f"  ATE {label:24s} {1e3 * evaluate(run.trajectory(), gt, settings).ate_rmse_m:.2f} mm")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--data", type=Path, default=DEFAULT_DATA)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--scans", type=int, default=3)
+    parser.add_argument("--recording", type=Path, help="a simulator scenario directory (see above)")
+    parser.add_argument("--mode", default="full")
+    parser.add_argument("--max-seconds", type=float, default=None)
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="config override")
+    parser.add_argument("--align-seconds", type=float, default=50.0)
     args = parser.parse_args(argv)
+    if args.recording is not None:
+        return on_recording(args.recording.expanduser(), args.mode, args.max_seconds, args.set, args.align_seconds)
     if not (args.data / "mav0" / "cam0" / "data.csv").is_file():
         print(f"bench viko: skipped, no EuRoC fragment at {args.data}")
         return 0
