@@ -77,9 +77,10 @@ struct VikoConfig {
   /// deterministic); the iteration cap bounds the time instead unless real time asks for one.
   double max_solver_time = 1e6;
   /// Window frames that must have seen a feature before it enters the solve (FeatureManager's
-  /// selection, after VINS-Fusion's; 1: every stereo-triangulated track at once). 3 halves the
-  /// window's features on campus_trot at the same ATE (docs/viko.md "Fewer residuals").
-  int min_feature_observations = 3;
+  /// selection, after VINS-Fusion's; 1: every stereo-triangulated track at once, the default).
+  /// 3 halves the window's features on campus_trot: ~8 % less CPU and the same ATE in mode
+  /// full, but vio's ATE 25 % worse there (docs/viko.md "Fewer residuals").
+  int min_feature_observations = 1;
   int min_features = 20;                ///< tracked features below which a frame is not used
   int min_constraining = 12;            ///< features seen in the newest and an older frame
   double dark_mean_intensity = 20.0;    ///< mean grey level below which an image is called dark
