@@ -23,7 +23,12 @@ struct LikoConfig {
   int max_iterations = 5;            ///< iterations of the iterated update (re-association each)
   double convergence_eps = 1e-3;     ///< stop when every component of the update is below this
   bool estimate_extrinsic = false;   ///< also update T_imu_lidar (its prior covariance must be > 0)
-  int min_matches = 10;              ///< fewer matched points: the LiDAR residuals are not used
+  /// Fewer matched points: the LiDAR residuals are not used. A young map's few planes, each fitted
+  /// to a handful of downsampled returns, have normals wrong by ~1°; the second scan of a VLP-16
+  /// matches ~20 points on ~5 of them, and a pose fitted to those tilts by 0.2-0.3° — a tilt the
+  /// map then keeps, since every later scan is registered to it (campus_trot, standing still).
+  /// Steady-state scans match 700-2000 of the 2000-point budget on every built-in scenario.
+  int min_matches = 200;
   /// Points of the scan the update matches at most, evenly spread over it (0: all); map
   /// insertion always takes the whole scan. The update's cost is linear in it. On campus_trot
   /// (~4000 points after the 0.5 m downsampling) 2000 halves the update's time; the ATE moved
