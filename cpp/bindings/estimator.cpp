@@ -105,6 +105,8 @@ void bindConfig(py::module_& m) {
   field<int>(cls, "viko_max_iterations", N([](Config& c) -> int& { return c.viko.max_iterations; }), "solver iterations per frame");
   field<double>(cls, "viko_function_tolerance", D([](Config& c) -> double& { return c.viko.function_tolerance; }),
                 "a solve stops when an iteration lowers the cost by less than this fraction");
+  field<int>(cls, "viko_min_feature_observations", N([](Config& c) -> int& { return c.viko.min_feature_observations; }),
+             "window frames that must have seen a feature before it enters the solve");
   field<double>(cls, "viko_w_co", D([](Config& c) -> double& { return c.viko.w_co; }), "depth-consistency weight (eq. 6)");
   field<bool>(cls, "viko_estimate_extrinsics", B([](Config& c) -> bool& { return c.viko.estimate_extrinsics; }), "estimate T_imu_cam0/1 in the window");
   field<double>(cls, "viko_pixel_sigma", D([](Config& c) -> double& { return c.viko.pixel_sigma; }), "px");

@@ -99,6 +99,8 @@ class VikoSection(_Section):
                                                 description="a solve stops when an iteration lowers the cost by less than this fraction")
     max_features: Optional[PositiveInt] = Field(None, description="features tracked per frame")
     min_features: Optional[PositiveInt] = Field(None, description="fewer tracked features: frame not used")
+    min_feature_observations: Optional[PositiveInt] = Field(
+        None, description="window frames that must have seen a feature before it enters the solve (1: at once)")
     w_co: Optional[float] = Field(None, ge=0, description="depth-consistency weight (eq. 6)")
     estimate_extrinsics: Optional[bool] = Field(None, description="estimate T_imu_cam0/1 in the window")
     pixel_sigma: Optional[PositiveFloat] = Field(None, description="feature observation noise (px)")
@@ -189,6 +191,7 @@ CORE_FIELDS = {
     ("viko", "function_tolerance"): "viko_function_tolerance",
     ("viko", "max_features"): "viko_max_features",
     ("viko", "min_features"): "viko_min_features",
+    ("viko", "min_feature_observations"): "viko_min_feature_observations",
     ("viko", "w_co"): "viko_w_co",
     ("viko", "estimate_extrinsics"): "viko_estimate_extrinsics",
     ("viko", "pixel_sigma"): "viko_pixel_sigma",
