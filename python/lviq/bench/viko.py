@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from lviq import viko
+from lviq.bench.table import ALIGN_SECONDS
 from lviq.bench.vision import DEFAULT_DATA, T_CAM_LIDAR, percentiles, synthetic_scans
 
 
@@ -84,7 +85,7 @@ def main(argv=None) -> int:
     parser.add_argument("--mode", default="full")
     parser.add_argument("--max-seconds", type=float, default=None)
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="config override")
-    parser.add_argument("--align-seconds", type=float, default=50.0)
+    parser.add_argument("--align-seconds", type=float, default=ALIGN_SECONDS)
     args = parser.parse_args(argv)
     if args.recording is not None:
         return on_recording(args.recording.expanduser(), args.mode, args.max_seconds, args.set, args.align_seconds)

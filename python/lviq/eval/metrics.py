@@ -116,7 +116,7 @@ def evaluate(est: Trajectory, gt: Trajectory, settings: Optional[EvalSettings] =
         est_aligned = copy.deepcopy(est_sync)
         alignment = Alignment(method="none", n_to_align=None, n_aligned=0)
         if settings.align != "none":
-            n_align = _poses_to_align(ref, settings, n, est_name)
+            n_align = _poses_to_align(ref, settings, est_name)
             try:
                 rot, trans, _ = est_aligned.align(ref, correct_scale=False, n=n_align)
             except evo.EvoException as exc:
@@ -150,7 +150,7 @@ def evaluate(est: Trajectory, gt: Trajectory, settings: Optional[EvalSettings] =
                           ate_m=np.array(ape.error), **rpe_arrays))
 
 
-def _poses_to_align(ref, settings: EvalSettings, n: int, est_name: str) -> int:
+def _poses_to_align(ref, settings: EvalSettings, est_name: str) -> int:
     """evo's `n` for `align`: a count of leading associated poses, -1 for all."""
     if settings.align == "first_n":
         return settings.n_to_align
