@@ -113,11 +113,7 @@ def _health_arrays(estimates) -> Dict[str, np.ndarray]:
 
 def run_mode(recording_dir, mode: str, max_seconds: Optional[float] = None, overrides: Tuple[str, ...] = ()) -> ModeRun:
     """Mode `mode` on DIR/recording.mcap in this process (peak RSS is then the process's so far)."""
-    from lviq.pipeline import Pipeline, build_config
-
-    recording = Path(recording_dir) / "recording.mcap"
-    config, _ = build_config(recording, mode=mode, overrides=overrides, options={"max_seconds": max_seconds})
-    pipe = Pipeline(config)
+    recording, pipe = _mode_pipeline(recording_dir, mode, max_seconds, overrides)
     rss_t, rss_mb, last = [], [], [None]
 
     def sample(m, _new, _pipe):
@@ -130,12 +126,26 @@ def run_mode(recording_dir, mode: str, max_seconds: Optional[float] = None, over
     cpu0 = _cpu_seconds()
     result = pipe.run(recording, ground_truth=False)
     cpu = _cpu_seconds() - cpu0
+    return _mode_run(mode, result, cpu, rss_t=np.array(rss_t), rss_mb=np.array(rss_mb))
+
+
+def _mode_pipeline(recording_dir, mode: str, max_seconds: Optional[float], overrides: Tuple[str, ...]):
+    """DIR/recording.mcap and a Pipeline of mode `mode` for it (the config as `lviq run` builds it)."""
+    from lviq.pipeline import Pipeline, build_config
+
+    recording = Path(recording_dir) / "recording.mcap"
+    config, _ = build_config(recording, mode=mode, overrides=overrides, options={"max_seconds": max_seconds})
+    return recording, Pipeline(config)
+
+
+def _mode_run(mode: str, result, cpu_seconds: float, **rss) -> ModeRun:
+    """A ModeRun of a finished RunResult (`rss`: the rss_t and rss_mb samples, if taken)."""
     traj = result.trajectory
     return ModeRun(mode, traj.stamps, traj.positions, traj.quaternions,
                    np.array([e.t for e in result.estimates]), [str(e.module) for e in result.estimates],
                    _health_arrays(result.estimates), result.timings, result.wall_seconds,
-                   result.recording_seconds, _peak_rss_mb(), np.array(rss_t), np.array(rss_mb),
-                   result.problems(), cpu)
+                   result.recording_seconds, _peak_rss_mb(), problems=result.problems(), cpu_seconds=cpu_seconds,
+                   **rss)
 
 
 def run_mode_from_memory(recording_dir, mode: str, max_seconds: Optional[float] = None,
@@ -149,14 +159,11 @@ def run_mode_from_memory(recording_dir, mode: str, max_seconds: Optional[float] 
     import time
 
     import lviq.datasets as ds
-    from lviq.pipeline import Pipeline, build_config
     from lviq.pipeline.pipeline import RecordingTimeLimit
     from lviq.pipeline.result import RunResult
 
-    recording = Path(recording_dir) / "recording.mcap"
-    config, _ = build_config(recording, mode=mode, overrides=overrides, options={"max_seconds": max_seconds})
-    pipe = Pipeline(config)
-    opened = ds.open(recording, preset=config.preset, topics=pipe.unused_topics() | {"ground_truth": None})
+    recording, pipe = _mode_pipeline(recording_dir, mode, max_seconds, overrides)
+    opened = ds.open(recording, preset=pipe.config.preset, topics=pipe.unused_topics() | {"ground_truth": None})
     messages, window, limit = opened.messages(), [], RecordingTimeLimit(max_seconds)
     wall = cpu = 0.0
 
@@ -184,11 +191,7 @@ def run_mode_from_memory(recording_dir, mode: str, max_seconds: Optional[float] 
     wall += time.perf_counter() - w0
     cpu += _cpu_seconds() - c0
     result = RunResult.collect(pipe, opened.report, wall, limit.stopped_by, getattr(opened, "duration", None))
-    traj = result.trajectory
-    return ModeRun(mode, traj.stamps, traj.positions, traj.quaternions,
-                   np.array([e.t for e in result.estimates]), [str(e.module) for e in result.estimates],
-                   _health_arrays(result.estimates), result.timings, result.wall_seconds,
-                   result.recording_seconds, _peak_rss_mb(), problems=result.problems(), cpu_seconds=cpu)
+    return _mode_run(mode, result, cpu)
 
 
 def _kiss_child(recording_dir: str, gt_path: str, max_seconds: Optional[float]):

@@ -48,10 +48,19 @@ class BenchRow:
         return f"{self.ate_rmse_m:.4f}/{rpe}"
 
 
+def score_spans(trajectory, gt, seconds: float = ALIGN_SECONDS):
+    """The bench's two scores of an estimate: aligned on its first `seconds` (the table's
+    figure, fair to estimates of any pose rate) and on all poses."""
+    from lviq.eval import EvalSettings, evaluate
+
+    return (evaluate(trajectory, gt, EvalSettings(align="first_seconds", seconds_to_align=seconds)),
+            evaluate(trajectory, gt, EvalSettings(align="all")))
+
+
 def _score(row: BenchRow, trajectory, gt, trajectories: Optional[Path] = None) -> BenchRow:
     """Scores `trajectory`; with `trajectories`, also writes it there as SCENARIO_METHOD.tum so
     any figure of the table can be scored again by `lviq eval`."""
-    from lviq.eval import EvalInputError, EvalSettings, evaluate
+    from lviq.eval import EvalInputError
     from lviq.trajectory import write_tum
 
     row.poses = len(trajectory)
@@ -59,8 +68,7 @@ def _score(row: BenchRow, trajectory, gt, trajectories: Optional[Path] = None) -
         Path(trajectories).mkdir(parents=True, exist_ok=True)
         write_tum(Path(trajectories) / f"{row.scenario}_{row.method}.tum", trajectory)
     try:
-        result = evaluate(trajectory, gt, EvalSettings(align="first_seconds", seconds_to_align=ALIGN_SECONDS))
-        every = evaluate(trajectory, gt, EvalSettings(align="all"))
+        result, every = score_spans(trajectory, gt)
     except EvalInputError as exc:
         row.unavailable = f"not scored: {exc}"
         return row

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from lviq import viko
-from lviq.bench.table import ALIGN_SECONDS
+from lviq.bench.table import ALIGN_SECONDS, score_spans
 from lviq.bench.vision import DEFAULT_DATA, T_CAM_LIDAR, percentiles, synthetic_scans
 
 
@@ -37,7 +37,6 @@ def on_recording(recording: Path, mode: str, max_seconds, overrides, align_secon
     import os
 
     from lviq.bench.child_run import run_mode_from_memory
-    from lviq.eval import EvalSettings, evaluate
     from lviq.trajectory import read_tum
 
     if not (recording / "recording.mcap").is_file():
@@ -68,11 +67,9 @@ def on_recording(recording: Path, mode: str, max_seconds, overrides, align_secon
           f"realtime {run.realtime_factor:.2f}x (fed from memory)")
     gt_path = recording / "groundtruth.tum"
     if gt_path.is_file():
-        gt = read_tum(gt_path)
-        for label, settings in [(f"first {align_seconds:g} s aligned", EvalSettings(align="first_seconds",
-                                                                                   seconds_to_align=align_seconds)),
-                                ("all poses aligned", EvalSettings(align="all"))]:
-            print(f"  ATE {label:24s} {1e3 * evaluate(run.trajectory(), gt, settings).ate_rmse_m:.2f} mm")
+        first, every = score_spans(run.trajectory(), read_tum(gt_path), align_seconds)
+        for label, score in [(f"first {align_seconds:g} s aligned", first), ("all poses aligned", every)]:
+            print(f"  ATE {label:24s} {1e3 * score.ate_rmse_m:.2f} mm")
     return 0
 
 
