@@ -35,6 +35,29 @@ class PositionFactor final : public ceres::SizedCostFunction<3, 7> {
   double w_;
 };
 
+// r = (λ − 1/‖p − L‖)/σ: a feature's inverse depth tied to its anchor pose's distance to a
+// landmark L (a stand-in for the reprojection factors: one pose block and one inverse depth).
+class InverseDepthFactor final : public ceres::SizedCostFunction<1, 7, 1> {
+ public:
+  InverseDepthFactor(const Vec3& landmark, double sigma) : landmark_(landmark), w_(1.0 / sigma) {}
+  bool Evaluate(double const* const* x, double* r, double** J) const override {
+    const Vec3 d = Eigen::Map<const Vec3>(x[0]) - landmark_;
+    const double n = d.norm();
+    r[0] = w_ * (x[1][0] - 1.0 / n);
+    if (J && J[0]) {
+      Eigen::Map<Eigen::Matrix<double, 1, 7, Eigen::RowMajor>> j(J[0]);
+      j.setZero();
+      j.leftCols<3>() = w_ * d.transpose() / (n * n * n);
+    }
+    if (J && J[1]) J[1][0] = w_;
+    return true;
+  }
+
+ private:
+  Vec3 landmark_;
+  double w_;
+};
+
 struct Errors {
   double p = 0, r = 0, v = 0, ba = 0, bg = 0;
 };
@@ -175,6 +198,49 @@ TEST(SlidingWindow, ExternalFactorsAreSolvedAndMarginalised) {
   double unknown[7] = {0, 0, 0, 0, 0, 0, 1};
   EXPECT_THROW(w.addFactor(std::make_shared<PositionFactor>(Vec3::Zero(), 1.0), nullptr, {unknown}),
                std::invalid_argument);
+}
+
+// The window hands a Schur solver its elimination order while the inverse depths fit in its
+// slots (feature_capacity); past that Ceres orders the blocks itself. Both give the same
+// solution, and a freed slot is the next one handed out (the order, and so the result, then
+// depends on the input alone).
+TEST(SlidingWindow, FeatureSlotsGiveTheSameSolutionAsCeresOwnOrdering) {
+  const AnalyticTrajectory traj;
+  auto solved = [&](int capacity, std::vector<double>* depths) {
+    SlidingWindowConfig config = testConfig(4, ceres::DENSE_SCHUR);
+    config.feature_capacity = capacity;
+    SlidingWindow w(config);
+    double prev = 0.0;
+    for (int k = 0; k < 4; ++k) {
+      addFrame(w, traj, 0.25 * k, prev);
+      prev = 0.25 * k;
+      if (k == 0) anchorFirstFrame(w, traj);
+    }
+    for (int i = 0; i < 6; ++i) {
+      const Vec3 landmark(2.0 + i, -1.0 + 0.5 * i, 1.0);
+      double* lambda = w.addFeature(i, w.frame(0).id, 0.2);
+      for (int k = 0; k < 4; ++k) {
+        w.addFactor(std::make_shared<InverseDepthFactor>(landmark, 1e-3), nullptr, {w.frame(k).pose.data(), lambda});
+      }
+    }
+    EXPECT_TRUE(w.solve().IsSolutionUsable());
+    depths->clear();
+    for (int k = 0; k < 4; ++k) {
+      for (double x : w.frame(k).pose) depths->push_back(x);
+    }
+    // A removed feature's slot is the next one given out.
+    double* third = w.addFeature(100, w.frame(1).id, 0.5);
+    w.removeFeature(2);
+    w.removeFeature(100);
+    double* again = w.addFeature(101, w.frame(1).id, 0.5);
+    return std::make_pair(third, again);
+  };
+  std::vector<double> with_slots, with_ceres;
+  const auto [third, again] = solved(8192, &with_slots);
+  solved(2, &with_ceres);  // four of the six features overflow
+  ASSERT_EQ(with_slots.size(), with_ceres.size());
+  for (size_t i = 0; i < with_slots.size(); ++i) EXPECT_NEAR(with_slots[i], with_ceres[i], 1e-9) << i;
+  EXPECT_LT(again, third);  // feature 2's slot, below the one feature 100 had
 }
 
 TEST(SlidingWindow, RejectsInconsistentFrames) {

@@ -13,7 +13,8 @@ bool contains(const std::vector<const double*>& v, const double* x) { return std
 }  // namespace
 
 SlidingWindow::SlidingWindow(const SlidingWindowConfig& config)
-    : config_(config), pose_manifold_(std::make_shared<PoseManifold>()) {
+    : config_(config), pose_manifold_(std::make_shared<PoseManifold>()),
+      depth_slots_(static_cast<size_t>(std::max(0, config.feature_capacity)), 0.0) {
   if (config.size < 2) throw std::invalid_argument("SlidingWindow: the window needs at least 2 frames");
 }
 
@@ -59,20 +60,42 @@ SlidingWindow::FactorId SlidingWindow::addStatePrior(long frame, const Eigen::Ma
 double* SlidingWindow::addFeature(long feature, long anchor_frame, double inverse_depth) {
   frameById(anchor_frame);  // throws if unknown
   if (features_.count(feature)) throw std::invalid_argument("SlidingWindow::addFeature: feature already in the window");
-  auto& slot = features_[feature];
-  slot = std::make_unique<Feature>();
-  slot->anchor_frame = anchor_frame;
-  slot->inverse_depth = inverse_depth;
-  blocks_.insert(&slot->inverse_depth);
-  return &slot->inverse_depth;
+  auto& f = features_[feature];
+  f = std::make_unique<Feature>();
+  f->anchor_frame = anchor_frame;
+  if (!free_slots_.empty() || next_slot_ < static_cast<int>(depth_slots_.size())) {
+    if (free_slots_.empty()) {
+      f->slot = next_slot_++;
+    } else {  // a freed slot: all are below next_slot_, so this is the lowest free one
+      f->slot = *free_slots_.begin();
+      free_slots_.erase(free_slots_.begin());
+    }
+    f->inverse_depth = &depth_slots_[static_cast<size_t>(f->slot)];
+  } else {
+    f->overflow = std::make_unique<double>();
+    f->inverse_depth = f->overflow.get();
+    ++overflowing_;
+  }
+  *f->inverse_depth = inverse_depth;
+  blocks_.insert(f->inverse_depth);
+  return f->inverse_depth;
+}
+
+void SlidingWindow::eraseFeature(std::map<long, std::unique_ptr<Feature>>::iterator it) {
+  blocks_.erase(it->second->inverse_depth);
+  if (it->second->slot >= 0) {
+    free_slots_.insert(it->second->slot);
+  } else {
+    --overflowing_;
+  }
+  features_.erase(it);
 }
 
 void SlidingWindow::removeFeature(long feature) {
   const auto it = features_.find(feature);
   if (it == features_.end()) return;
-  takeFactorsTouching({&it->second->inverse_depth});
-  blocks_.erase(&it->second->inverse_depth);
-  features_.erase(it);
+  takeFactorsTouching({it->second->inverse_depth});
+  eraseFeature(it);
 }
 
 void SlidingWindow::addExternalBlock(double* block, int size, std::shared_ptr<const ceres::Manifold> manifold,
@@ -140,7 +163,7 @@ ceres::Solver::Summary SlidingWindow::solve(int max_iterations) {
     problem.AddParameterBlock(f->pose.data(), 7, const_cast<ceres::Manifold*>(pose_manifold_.get()));
     problem.AddParameterBlock(f->speed_bias.data(), 9);
   }
-  for (auto& [id, feature] : features_) problem.AddParameterBlock(&feature->inverse_depth, 1);
+  for (auto& [id, feature] : features_) problem.AddParameterBlock(feature->inverse_depth, 1);
   for (auto& [block, e] : externals_) {
     problem.AddParameterBlock(block, e.size, const_cast<ceres::Manifold*>(e.manifold.get()));
     if (e.constant) problem.SetParameterBlockConstant(block);
@@ -169,6 +192,23 @@ ceres::Solver::Summary SlidingWindow::solve(int max_iterations) {
   options.max_solver_time_in_seconds = config_.max_solver_time;
   options.function_tolerance = config_.function_tolerance;
   options.num_threads = 1;  // deterministic
+  if (overflowing_ == 0 && !features_.empty() &&
+      (config_.linear_solver == ceres::DENSE_SCHUR || config_.linear_solver == ceres::SPARSE_SCHUR ||
+       config_.linear_solver == ceres::ITERATIVE_SCHUR)) {
+    // The elimination order Ceres would otherwise compute on every solve (an independent set
+    // of the whole problem's graph, a large part of its set-up): the inverse depths first (no
+    // factor couples two of them), in slot order; then each frame's pose and speed-bias, in
+    // window order, and the external blocks (by address, as Ceres would take them).
+    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+    for (auto& [id, feature] : features_) ordering->AddElementToGroup(feature->inverse_depth, 0);
+    int group = 1;
+    for (const auto& f : frames_) {
+      ordering->AddElementToGroup(f->pose.data(), group);
+      ordering->AddElementToGroup(f->speed_bias.data(), group++);
+    }
+    for (auto& [block, e] : externals_) ordering->AddElementToGroup(block, group++);
+    options.linear_solver_ordering = ordering;
+  }
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
   return summary;
@@ -201,7 +241,7 @@ std::vector<long> SlidingWindow::marginalizeOldest() {
   Frame& next = *frames_[1];
   const std::vector<long> gone = featuresAnchoredIn(oldest.id);
   std::vector<const double*> dropped = {oldest.pose.data(), oldest.speed_bias.data()};
-  for (long id : gone) dropped.push_back(&features_.at(id)->inverse_depth);
+  for (long id : gone) dropped.push_back(features_.at(id)->inverse_depth);
 
   std::vector<Factor> factors = takeFactorsTouching(dropped);
   const Eigen::Map<const Vec9> sb(oldest.speed_bias.data());
@@ -209,8 +249,9 @@ std::vector<long> SlidingWindow::marginalizeOldest() {
   factors.push_back({std::make_shared<ImuFactor>(next.imu, config_.gravity), nullptr,
                      {oldest.pose.data(), oldest.speed_bias.data(), next.pose.data(), next.speed_bias.data()}});
   marginalize(factors, dropped);
-  for (const double* b : dropped) blocks_.erase(b);
-  for (long id : gone) features_.erase(id);
+  blocks_.erase(oldest.pose.data());
+  blocks_.erase(oldest.speed_bias.data());
+  for (long id : gone) eraseFeature(features_.find(id));
   next.imu = nullptr;
   frames_.pop_front();
   return gone;

@@ -13,6 +13,7 @@
 #include <deque>
 #include <map>
 #include <memory>
+#include <set>
 #include <unordered_set>
 #include <vector>
 
@@ -27,6 +28,9 @@ struct SlidingWindowConfig {
   double max_solver_time = 0.05;        ///< [s] per solve
   double function_tolerance = 1e-6;     ///< Ceres': stop when the cost's relative decrease is below this
   ceres::LinearSolverType linear_solver = ceres::DENSE_SCHUR;
+  /// Inverse depths kept in one block of memory; while every feature fits, a Schur solver is
+  /// given its elimination order (see solve()) instead of working it out on every solve.
+  int feature_capacity = 8192;
   /// Max-norm bias change after which a preintegration is repropagated before a solve.
   double bias_repropagation_threshold = 1e-2;
   Vec3 gravity = Vec3(0.0, 0.0, -9.81);  ///< world frame, from the filter estimate
@@ -96,7 +100,9 @@ class SlidingWindow {
  private:
   struct Feature {
     long anchor_frame = 0;
-    double inverse_depth = 0.0;
+    double* inverse_depth = nullptr;   ///< a slot of depth_slots_, or `overflow`
+    int slot = -1;                     ///< index in depth_slots_, -1 when it did not fit
+    std::unique_ptr<double> overflow;  ///< the block when depth_slots_ was full
   };
   struct External {
     int size = 0;
@@ -116,6 +122,8 @@ class SlidingWindow {
   // The new prior: `factors` (and the old prior) linearised, `dropped` eliminated.
   void marginalize(const std::vector<Factor>& factors, const std::vector<const double*>& dropped);
   std::vector<long> featuresAnchoredIn(long frame) const;
+  // Forgets a feature's block (its factors must be gone) and frees its slot.
+  void eraseFeature(std::map<long, std::unique_ptr<Feature>>::iterator it);
 
   SlidingWindowConfig config_;
   std::shared_ptr<const ceres::Manifold> pose_manifold_;
@@ -123,6 +131,13 @@ class SlidingWindow {
   FactorId next_factor_id_ = 0;
   std::deque<std::unique_ptr<Frame>> frames_;
   std::map<long, std::unique_ptr<Feature>> features_;
+  // The inverse depths' memory, allocated once: Ceres orders the blocks of an elimination
+  // group by address, so one array whose slots are handed out lowest-free-first gives the same
+  // order (and the same result) for the same input.
+  std::vector<double> depth_slots_;
+  std::set<int> free_slots_;  ///< freed slots below next_slot_
+  int next_slot_ = 0;         ///< slots from here on were never used
+  int overflowing_ = 0;  ///< features outside depth_slots_ (Ceres then orders by itself)
   std::map<double*, External> externals_;
   std::map<FactorId, Factor> factors_;
   std::unordered_set<const double*> blocks_;  ///< every frame, feature and external block (knownBlock)
