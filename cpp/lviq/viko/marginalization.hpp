@@ -33,8 +33,16 @@ struct MarginalizationPrior {
   Eigen::VectorXd g;   ///< g*
   Eigen::MatrixXd J0;  ///< rank x tangent size
   Eigen::VectorXd r0;
+  /// J0ᵀJ0 and J0ᵀr0: the information and gradient the residual carries (H* and g* without
+  /// the directions below the eigenvalue threshold).
+  Eigen::MatrixXd J0tJ0;
+  Eigen::VectorXd J0tr0;
   std::vector<double*> addresses() const;
 };
+
+/// ∂(x ⊞ δ ⊟ x0)/∂δ at δ = 0, tangent x tangent: diag(I, Jr⁻¹(Log(R0ᵀR))) for PoseManifold,
+/// central differences through Plus and Minus for any other manifold.
+Eigen::MatrixXd minusOfPlusJacobian(const ceres::Manifold& m, const double* x, const double* x0);
 
 /// A Gaussian prior N(x0, information⁻¹) on the blocks at the values they hold now (e.g. the
 /// first window state with the filter's covariance): r = J0 (x ⊟ x0) with J0ᵀJ0 = information.
