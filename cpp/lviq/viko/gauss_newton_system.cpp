@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <typeinfo>
 
 namespace lviq {
 namespace {
@@ -11,25 +12,48 @@ using RowMatrix = FactorLinearizer::RowMatrix;
 using OuterMap = Eigen::Map<Eigen::MatrixXd, 0, Eigen::OuterStride<>>;
 
 // out (A x B, column-major with leading dimension ld) += Jaᵀ Jb for row-major Ja (rows x A),
-// Jb (rows x B): with the block sizes fixed, Eigen unrolls the small products (the window's
-// factors are a few rows on 6- and 9-dim blocks, and a dynamic-size product per block pair
-// costs more in its set-up than in its arithmetic).
-template <int A, int B>
+// Jb (rows x B): with the sizes fixed, Eigen unrolls the small products (the window's factors
+// are 1-4 rows on 6- and 9-dim blocks, and a dynamic-size product per block pair costs more in
+// its set-up than in its arithmetic).
+template <int R, int A, int B>
 void addJtJFixed(const double* Ja, const double* Jb, int rows, double* out, int ld) {
   // (A one-column row-major matrix is a column vector, which Eigen wants column-major.)
-  using MapA = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, A, A == 1 ? Eigen::ColMajor : Eigen::RowMajor>>;
-  using MapB = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, B, B == 1 ? Eigen::ColMajor : Eigen::RowMajor>>;
+  using MapA = Eigen::Map<const Eigen::Matrix<double, R, A, A == 1 ? Eigen::ColMajor : Eigen::RowMajor>>;
+  using MapB = Eigen::Map<const Eigen::Matrix<double, R, B, B == 1 ? Eigen::ColMajor : Eigen::RowMajor>>;
   Eigen::Map<Eigen::Matrix<double, A, B>, 0, Eigen::OuterStride<>> H(out, A, B, Eigen::OuterStride<>(ld));
   H.noalias() += MapA(Ja, rows, A).transpose() * MapB(Jb, rows, B);
 }
 
+// J_tangent = J_ambient · PlusJacobian for a pose block whose PlusJacobian is [I₃ 0; 0 E]:
+// [J_p, J_q·E], without the products with the zero blocks.
+template <int R>
+void poseToTangent(const double* ambient, const double* plus_jacobian, int rows, double* tangent) {
+  using Stride = Eigen::OuterStride<>;
+  Eigen::Map<Eigen::Matrix<double, R, 3, Eigen::RowMajor>, 0, Stride>(tangent, rows, 3, Stride(6)) =
+      Eigen::Map<const Eigen::Matrix<double, R, 3, Eigen::RowMajor>, 0, Stride>(ambient, rows, 3, Stride(7));
+  Eigen::Map<Eigen::Matrix<double, R, 3, Eigen::RowMajor>, 0, Stride>(tangent + 3, rows, 3, Stride(6)).noalias() =
+      Eigen::Map<const Eigen::Matrix<double, R, 4, Eigen::RowMajor>, 0, Stride>(ambient + 3, rows, 4, Stride(7)) *
+      Eigen::Map<const Eigen::Matrix<double, 4, 3, Eigen::RowMajor>, 0, Stride>(plus_jacobian + 21, 4, 3, Stride(6));
+}
+
+template <int A, int B>
+void addJtJSized(const double* Ja, const double* Jb, int rows, double* out, int ld) {
+  switch (rows) {
+    case 1: return addJtJFixed<1, A, B>(Ja, Jb, rows, out, ld);
+    case 2: return addJtJFixed<2, A, B>(Ja, Jb, rows, out, ld);
+    case 3: return addJtJFixed<3, A, B>(Ja, Jb, rows, out, ld);
+    case 4: return addJtJFixed<4, A, B>(Ja, Jb, rows, out, ld);
+    default: return addJtJFixed<Eigen::Dynamic, A, B>(Ja, Jb, rows, out, ld);
+  }
+}
+
 void addJtJ(const double* Ja, int a, const double* Jb, int b, int rows, double* out, int ld) {
-  if (a == 6 && b == 6) return addJtJFixed<6, 6>(Ja, Jb, rows, out, ld);
-  if (a == 6 && b == 9) return addJtJFixed<6, 9>(Ja, Jb, rows, out, ld);
-  if (a == 9 && b == 6) return addJtJFixed<9, 6>(Ja, Jb, rows, out, ld);
-  if (a == 9 && b == 9) return addJtJFixed<9, 9>(Ja, Jb, rows, out, ld);
-  if (a == 1 && b == 6) return addJtJFixed<1, 6>(Ja, Jb, rows, out, ld);
-  if (a == 1 && b == 9) return addJtJFixed<1, 9>(Ja, Jb, rows, out, ld);
+  if (a == 6 && b == 6) return addJtJSized<6, 6>(Ja, Jb, rows, out, ld);
+  if (a == 6 && b == 9) return addJtJSized<6, 9>(Ja, Jb, rows, out, ld);
+  if (a == 9 && b == 6) return addJtJSized<9, 6>(Ja, Jb, rows, out, ld);
+  if (a == 9 && b == 9) return addJtJSized<9, 9>(Ja, Jb, rows, out, ld);
+  if (a == 1 && b == 6) return addJtJSized<1, 6>(Ja, Jb, rows, out, ld);
+  if (a == 1 && b == 9) return addJtJSized<1, 9>(Ja, Jb, rows, out, ld);
   OuterMap H(out, a, b, Eigen::OuterStride<>(ld));
   H.noalias() += Eigen::Map<const RowMatrix>(Ja, rows, a).transpose() * Eigen::Map<const RowMatrix>(Jb, rows, b);
 }
@@ -74,10 +98,13 @@ bool FactorLinearizer::linearize(const ceres::CostFunction& cost, const ceres::L
     const Block& b = *block_info[k];
     if (!b.wanted || !b.plus_jacobian) continue;
     Eigen::Map<RowMatrix> J(tangent_.data() + tangent_offset_[k], rows_, b.tangent_size);
-    if (b.ambient_size == 7 && b.tangent_size == 6) {  // poses: fixed-size inner dimensions
-      using Rows7 = Eigen::Matrix<double, Eigen::Dynamic, 7, Eigen::RowMajor>;
-      J.noalias() = Eigen::Map<const Rows7>(ambient_ptrs_[k], rows_, 7) *
-                    Eigen::Map<const Eigen::Matrix<double, 7, 6, Eigen::RowMajor>>(b.plus_jacobian);
+    if (b.pose_structure) {
+      switch (rows_) {
+        case 2: poseToTangent<2>(ambient_ptrs_[k], b.plus_jacobian, rows_, J.data()); break;
+        case 3: poseToTangent<3>(ambient_ptrs_[k], b.plus_jacobian, rows_, J.data()); break;
+        case 4: poseToTangent<4>(ambient_ptrs_[k], b.plus_jacobian, rows_, J.data()); break;
+        default: poseToTangent<Eigen::Dynamic>(ambient_ptrs_[k], b.plus_jacobian, rows_, J.data());
+      }
     } else {
       J.noalias() = Eigen::Map<const RowMatrix>(ambient_ptrs_[k], rows_, b.ambient_size) *
                     Eigen::Map<const RowMatrix>(b.plus_jacobian, b.ambient_size, b.tangent_size);
@@ -92,6 +119,7 @@ bool FactorLinearizer::linearize(const ceres::CostFunction& cost, const ceres::L
     const double sqrt_rho1 = std::sqrt(std::max(rho[1], 0.0));
     double alpha = 0.0;
     if (sq > 0.0 && rho[2] > 0.0 && rho[1] > 0.0) alpha = 1.0 - std::sqrt(1.0 + 2.0 * sq * rho[2] / rho[1]);
+    if (alpha == 0.0 && sqrt_rho1 == 1.0) return true;  // e.g. Huber's quadratic region: nothing to correct
     for (int k = 0; k < nb; ++k) {
       if (tangent_size_[k] == 0) continue;
       Eigen::Map<RowMatrix> J(tangent_.data() + tangent_offset_[k], rows_, tangent_size_[k]);
@@ -123,6 +151,11 @@ void GaussNewtonSystem::addBlock(const double* block, int ambient_size, const ce
     s.plus_jacobian.resize(ambient_size * s.info.tangent_size);
     manifold->PlusJacobian(block, s.plus_jacobian.data());
     s.info.plus_jacobian = s.plus_jacobian.data();
+    if (ambient_size == 7 && s.info.tangent_size == 6) {
+      const Eigen::Map<const Eigen::Matrix<double, 7, 6, Eigen::RowMajor>> P(s.plus_jacobian.data());
+      s.info.pose_structure = P.topLeftCorner<3, 3>() == Eigen::Matrix3d::Identity() && P.topRightCorner<3, 3>().isZero(0.0) &&
+                              P.bottomLeftCorner<4, 3>().isZero(0.0);
+    }
   }
   if (kind == Kind::kDense) {
     s.index = dense_size_;
@@ -184,8 +217,8 @@ void GaussNewtonSystem::addFactor(const ceres::CostFunction& cost, const ceres::
       diagonal_k = static_cast<int>(k);
     }
   }
-  if (const auto* prior = dynamic_cast<const MarginalizationFactor*>(&cost); prior && !loss && !diagonal) {
-    addPrior(prior->prior(), blocks);
+  if (!loss && !diagonal && typeid(cost) == typeid(MarginalizationFactor)) {  // final: no subclass to miss
+    addPrior(static_cast<const MarginalizationFactor&>(cost).prior(), blocks);
     return;
   }
   if (!linearizer_.linearize(cost, loss, blocks, factor_info_.data())) {
@@ -276,32 +309,32 @@ void GaussNewtonSystem::eliminateDiagonal(double threshold, Eigen::MatrixXd* S, 
   Eigen::MatrixXd& out = *S;
   out = H_;
   *s = g_;
-  // Per diagonal block, the dense columns it touches gathered (u, at columns idx), then
-  // S(idx, idx) −= u uᵀ / d on the upper triangle: a few dozen columns per inverse depth.
-  std::vector<int> idx;
-  std::vector<double> u;
-  idx.reserve(dense_size_);
-  u.reserve(dense_size_);
+  // Per diagonal block l, its row c of H_lx is non-zero on the few dense blocks it touches:
+  // S −= cᵀ c / d and s −= cᵀ g_l / d block by block on the upper block triangle.
+  const int ld = static_cast<int>(out.rows());
+  std::vector<int> blocks;
+  std::vector<double> v(dense_size_);  // −c / d on the touched blocks
+  blocks.reserve(num_dense_blocks_);
   for (int l = 0; l < num_diagonal_; ++l) {
     if (!(d_[l] > threshold)) continue;
-    idx.clear();
-    u.clear();
-    const double* c = C_.data() + static_cast<Eigen::Index>(l) * C_.cols();
+    blocks.clear();
     for (int b = 0; b < num_dense_blocks_; ++b) {
-      if (!touched_[static_cast<size_t>(l) * num_dense_blocks_ + b]) continue;
-      for (int i = dense_offsets_[b]; i < dense_offsets_[b] + dense_sizes_[b]; ++i) {
-        idx.push_back(i);
-        u.push_back(c[i]);
-      }
+      if (touched_[static_cast<size_t>(l) * num_dense_blocks_ + b]) blocks.push_back(b);
     }
     const double d_inv = 1.0 / d_[l];
-    const double gl = g_diag_[l] * d_inv;
-    const int m = static_cast<int>(idx.size());
-    for (int j = 0; j < m; ++j) {
-      (*s)[idx[j]] -= gl * u[j];
-      const double uj = u[j] * d_inv;
-      double* column = out.data() + static_cast<Eigen::Index>(idx[j]) * out.rows();
-      for (int i = 0; i <= j; ++i) column[idx[i]] -= u[i] * uj;  // idx ascending: the upper triangle
+    const double* c = C_.data() + static_cast<Eigen::Index>(l) * C_.cols();
+    for (int b : blocks) {
+      for (int i = dense_offsets_[b]; i < dense_offsets_[b] + dense_sizes_[b]; ++i) {
+        v[i] = -(c[i] * d_inv);
+        (*s)[i] += v[i] * g_diag_[l];
+      }
+    }
+    for (size_t i = 0; i < blocks.size(); ++i) {
+      const int oi = dense_offsets_[blocks[i]], ni = dense_sizes_[blocks[i]];
+      for (size_t j = i; j < blocks.size(); ++j) {
+        const int oj = dense_offsets_[blocks[j]], nj = dense_sizes_[blocks[j]];
+        addJtJ(c + oi, ni, v.data() + oj, nj, 1, out.data() + oi + static_cast<Eigen::Index>(oj) * ld, ld);
+      }
     }
   }
   Eigen::MatrixXd full = out.selfadjointView<Eigen::Upper>();

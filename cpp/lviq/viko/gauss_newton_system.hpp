@@ -30,6 +30,9 @@ class FactorLinearizer {
     int ambient_size = 0;
     int tangent_size = 0;
     const double* plus_jacobian = nullptr;  ///< ambient x tangent, row-major; null: Euclidean
+    /// plus_jacobian is [I₃ 0; 0 E] with E 4x3 (a pose, p ⊞ δp = p + δp): J·PlusJacobian is
+    /// then taken as [J_p, J_q·E].
+    bool pose_structure = false;
     bool wanted = true;                     ///< false: no Jacobian (a block held constant)
   };
   /// False if the cost function fails or returns a non-finite residual.
