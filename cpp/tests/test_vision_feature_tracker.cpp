@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "lviq/vision/feature_tracker.hpp"
@@ -150,6 +152,77 @@ TEST(VisionFeatureTracker, KeyframesByParallax) {
   // A blank frame loses every track: a keyframe by track count.
   EXPECT_TRUE(tracker.track(0.3, cv::Mat(480, 640, CV_8UC1, cv::Scalar(0)), cv::Mat()).is_keyframe);
   EXPECT_EQ(tracker.last().tracked_from_previous, 0);
+}
+
+// The definition of the new corners, computed the plain way: FAST at the threshold on the
+// whole image, each grid cell's corners strongest first (ties by position), taken in turn from
+// the cells when min_distance away from the tracked features and the corners taken before.
+std::vector<cv::Point2f> referenceNewCorners(const cv::Mat& image, const std::vector<Vec2>& tracked,
+                                             const FeatureTrackerOptions& o) {
+  std::vector<cv::KeyPoint> corners;
+  cv::FAST(image, corners, o.fast_threshold, true);
+  std::vector<std::vector<cv::KeyPoint>> cells(static_cast<size_t>(o.grid_cols * o.grid_rows));
+  for (const cv::KeyPoint& c : corners) {
+    const int cx = std::min(o.grid_cols - 1, static_cast<int>(c.pt.x * o.grid_cols / image.cols));
+    const int cy = std::min(o.grid_rows - 1, static_cast<int>(c.pt.y * o.grid_rows / image.rows));
+    cells[static_cast<size_t>(cy * o.grid_cols + cx)].push_back(c);
+  }
+  for (auto& cell : cells) {
+    std::sort(cell.begin(), cell.end(), [](const cv::KeyPoint& a, const cv::KeyPoint& b) {
+      if (a.response != b.response) return a.response > b.response;
+      return a.pt.y != b.pt.y ? a.pt.y < b.pt.y : a.pt.x < b.pt.x;
+    });
+  }
+  cv::Mat free(image.size(), CV_8UC1, cv::Scalar(255));
+  for (const Vec2& p : tracked) {
+    cv::circle(free, cv::Point(cvRound(p.x()), cvRound(p.y())), o.min_distance, cv::Scalar(0), cv::FILLED);
+  }
+  std::vector<cv::Point2f> taken;
+  std::vector<size_t> next(cells.size(), 0);
+  int wanted = o.max_features - static_cast<int>(tracked.size());
+  for (bool progress = true; wanted > 0 && progress;) {
+    progress = false;
+    for (size_t k = 0; k < cells.size() && wanted > 0; ++k) {
+      while (next[k] < cells[k].size()) {
+        const cv::Point2f c = cells[k][next[k]++].pt;
+        const cv::Point pixel(cvRound(c.x), cvRound(c.y));
+        if (free.at<uint8_t>(pixel) == 0) continue;
+        cv::circle(free, pixel, o.min_distance, cv::Scalar(0), cv::FILLED);
+        taken.push_back(c);
+        --wanted;
+        progress = true;
+        break;
+      }
+    }
+  }
+  return taken;
+}
+
+TEST(VisionFeatureTracker, NewCornersAreTheStrongestFreeFastCornersPerCell) {
+  // Full contrast: the strong corners of the first pass are enough in every cell. Low contrast:
+  // most corners score below the first pass's threshold and the cells are searched again.
+  for (const double contrast : {1.0, 0.2}) {
+    cv::Mat image;
+    texturedImage(640, 480, 8).convertTo(image, CV_8U, contrast, 128 * (1 - contrast));
+    const cv::Mat moved = shifted(image, 2.5, 1.5);
+    StereoFeatureTracker tracker(pinhole(), pinhole(), rig(), geometric());
+    const StereoFrameTracks first = tracker.track(0.0, image, cv::Mat());
+    const std::vector<cv::Point2f> expected_first = referenceNewCorners(image, {}, tracker.options());
+    ASSERT_EQ(first.size(), expected_first.size()) << "contrast " << contrast;
+    for (size_t i = 0; i < first.size(); ++i) {
+      EXPECT_EQ(first.left_pixels[i], Vec2(expected_first[i].x, expected_first[i].y)) << i;
+    }
+    const StereoFrameTracks& second = tracker.track(0.05, moved, cv::Mat());
+    std::vector<Vec2> tracked, added;
+    for (size_t i = 0; i < second.size(); ++i) {
+      (second.track_lengths[i] > 1 ? tracked : added).push_back(second.left_pixels[i]);
+    }
+    ASSERT_GT(tracked.size(), 50u);
+    const std::vector<cv::Point2f> expected = referenceNewCorners(moved, tracked, tracker.options());
+    ASSERT_EQ(added.size(), expected.size()) << "contrast " << contrast;
+    ASSERT_GT(added.size(), 0u);
+    for (size_t i = 0; i < added.size(); ++i) EXPECT_EQ(added[i], Vec2(expected[i].x, expected[i].y)) << i;
+  }
 }
 
 TEST(VisionFeatureTracker, LeavesTheInputImagesAlone) {
