@@ -243,7 +243,12 @@ TEST(VisionFeatureTracker, DeterministicAndResettable) {
     t->track(0.05, b, shifted(b, -5, 0));
   }
   EXPECT_EQ(t1.last().ids, t2.last().ids);
-  for (size_t i = 0; i < t1.last().size(); ++i) EXPECT_EQ(t1.last().left_pixels[i], t2.last().left_pixels[i]);
+  EXPECT_EQ(t1.last().track_lengths, t2.last().track_lengths);
+  EXPECT_EQ(t1.last().has_right, t2.last().has_right);
+  for (size_t i = 0; i < t1.last().size(); ++i) {
+    EXPECT_EQ(t1.last().left_pixels[i], t2.last().left_pixels[i]);
+    if (t1.last().has_right[i]) EXPECT_EQ(t1.last().right_pixels[i], t2.last().right_pixels[i]);
+  }
   t1.reset();
   const StereoFrameTracks& after = t1.track(0.1, a, cv::Mat());
   EXPECT_TRUE(after.is_keyframe);
