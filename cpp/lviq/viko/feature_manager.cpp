@@ -245,14 +245,6 @@ void FeatureManager::reset() {
   rejected_.clear();
 }
 
-std::vector<WindowFactor> FeatureManager::factors() const {
-  std::vector<WindowFactor> out;
-  for (const auto& [id, f] : features_) {
-    for (const auto& [frame, w] : f.factors) out.push_back(w);
-  }
-  return out;
-}
-
 std::vector<double*> FeatureManager::inverseDepthBlocks() const {
   std::vector<double*> out;
   for (const auto& [id, f] : features_) {

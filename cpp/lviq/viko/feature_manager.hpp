@@ -77,8 +77,14 @@ class FeatureManager {
   void dropSecondNewest(SlidingWindow& window);
   void reset();
 
-  /// Every factor the manager added that is still in the window.
-  std::vector<WindowFactor> factors() const;
+  /// Calls fn on every factor the manager added that is still in the window (no copies: the
+  /// covariance visits them on every frame).
+  template <typename Fn>
+  void forEachFactor(Fn&& fn) const {
+    for (const auto& [id, f] : features_) {
+      for (const auto& [frame, w] : f.factors) fn(w);
+    }
+  }
   /// The inverse-depth blocks of the features in the window.
   std::vector<double*> inverseDepthBlocks() const;
 

@@ -262,9 +262,13 @@ std::vector<long> SlidingWindow::dropSecondNewest() {
   Frame& gone_frame = *frames_[frames_.size() - 2];
   Frame& newest = *frames_.back();
   const std::vector<long> gone = featuresAnchoredIn(gone_frame.id);
-  for (long id : gone) removeFeature(id);
   const std::vector<const double*> blocks = {gone_frame.pose.data(), gone_frame.speed_bias.data()};
-  takeFactorsTouching(blocks);  // discarded: a non-keyframe's measurements are not kept
+  // Discarded, not marginalised: a non-keyframe's measurements and the features it anchors
+  // (their factors are taken in one pass over the window's factors).
+  std::vector<const double*> taken = blocks;
+  for (long id : gone) taken.push_back(features_.at(id)->inverse_depth);
+  takeFactorsTouching(taken);
+  for (long id : gone) eraseFeature(features_.find(id));
   auto merged = std::make_shared<ImuPreintegration>(*gone_frame.imu);
   merged->append(*newest.imu);
   newest.imu = std::move(merged);

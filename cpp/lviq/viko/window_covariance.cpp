@@ -69,8 +69,9 @@ bool newestFrameCovariance(const WindowFactors& f, bool with_extrinsics, Eigen::
   system.addBlock(f.T_b_cr, 7, &manifold, extrinsic);
   for (double* l : f.features->inverseDepthBlocks()) system.addBlock(l, 1, nullptr, Kind::kDiagonal);
 
+  auto addOne = [&](const WindowFactor& w) { system.addFactor(*w.cost, w.loss.get(), w.blocks.data()); };
   auto add = [&](const std::vector<WindowFactor>& factors) {
-    for (const WindowFactor& w : factors) system.addFactor(*w.cost, w.loss.get(), w.blocks.data());
+    for (const WindowFactor& w : factors) addOne(w);
   };
   for (int k = 1; k < n; ++k) {
     const SlidingWindow::Frame& prev = f.window->frame(k - 1);
@@ -84,7 +85,7 @@ bool newestFrameCovariance(const WindowFactors& f, bool with_extrinsics, Eigen::
     system.addFactor(factor, nullptr, prior->addresses().data());
   }
   if (f.filter_factors) add(*f.filter_factors);
-  add(f.features->factors());
+  f.features->forEachFactor(addOne);
   if (f.feet) add(f.feet->factors());
 
   Eigen::MatrixXd S;
