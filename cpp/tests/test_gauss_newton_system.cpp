@@ -7,6 +7,7 @@
 #include "lviq/viko/gauss_newton_system.hpp"
 #include "lviq/viko/marginalization.hpp"
 #include "lviq/viko/pose_manifold.hpp"
+#include "test_robust_losses.hpp"
 
 namespace lviq {
 namespace {
@@ -52,15 +53,7 @@ struct RelativeFunctor {
   }
 };
 
-// rho(s) = s + s²/2: rho'' > 0, where the robust correction also rescales along the residual.
-class QuadraticGrowthLoss final : public ceres::LossFunction {
- public:
-  void Evaluate(double s, double rho[3]) const override {
-    rho[0] = s + 0.5 * s * s;
-    rho[1] = 1.0 + s;
-    rho[2] = 1.0;
-  }
-};
+using testing::QuadraticGrowthLoss;
 
 Eigen::Vector3d randomVector(std::mt19937& rng, double sigma = 1.0) {
   std::normal_distribution<double> n(0.0, sigma);

@@ -9,6 +9,7 @@
 #include "lviq/viko/pose_manifold.hpp"
 #include "test_factor_numeric_jacobian.hpp"
 #include "test_imu_preintegration_trajectory.hpp"
+#include "test_robust_losses.hpp"
 
 namespace lviq {
 namespace {
@@ -196,16 +197,7 @@ TEST(Marginalization, DiagonalOneDimensionalBlocksGiveTheSameSchurComplement) {
   }
 }
 
-// rho(s) = s + s²/2: rho'' > 0, the case where the robust correction rescales the Jacobian
-// along the residual (Huber and Cauchy have rho'' ≤ 0 and only scale by sqrt(rho')).
-class QuadraticGrowthLoss final : public ceres::LossFunction {
- public:
-  void Evaluate(double s, double rho[3]) const override {
-    rho[0] = s + 0.5 * s * s;
-    rho[1] = 1.0 + s;
-    rho[2] = 1.0;
-  }
-};
+using testing::QuadraticGrowthLoss;
 
 // A robust loss enters the prior exactly as Ceres' own solver sees it: the Schur complement of
 // the corrected Jacobian and residual that Problem::Evaluate returns.
