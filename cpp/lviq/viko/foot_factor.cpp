@@ -32,14 +32,17 @@ FootPose footPoseFromBody(const Pose& T_w_b, const FootKinematics& kin, Mat6* d_
 }
 
 FootFactor::FootFactor(const FootPreintegration& pre, const FootKinematics& kin_i, const FootKinematics& kin_j,
-                       double joint_angle_sigma, const Pose& T_w_bi, const Pose& T_w_bj)
+                       double joint_angle_sigma, const Pose& T_w_bi, const Pose& T_w_bj,
+                       const Mat3& body_velocity_cov)
     : pre_(pre), kin_i_(kin_i), kin_j_(kin_j) {
   const FootFactorResidual r =
       footFactorResidual(pre_, footPoseFromBody(T_w_bi, kin_i_), footPoseFromBody(T_w_bj, kin_j_));
   const Mat6x Gi = r.wrt_foot_i * footWrtJoints(T_w_bi.R, kin_i_);
   const Mat6x Gj = r.wrt_foot_j * footWrtJoints(T_w_bj.R, kin_j_);
   const double var = joint_angle_sigma * joint_angle_sigma;
-  const Mat3 cov = (pre_.covariance() + var * (Gi * Gi.transpose() + Gj * Gj.transpose())).bottomRightCorner<3, 3>();
+  const Mat3 J_v = pre_.positionWrtParams().rightCols<3>();  // ∂Δs/∂δv
+  const Mat3 cov = (pre_.covariance() + var * (Gi * Gi.transpose() + Gj * Gj.transpose())).bottomRightCorner<3, 3>() +
+                   J_v * body_velocity_cov * J_v.transpose();
   const Eigen::LLT<Mat3> llt(cov.inverse());
   if (!cov.allFinite() || llt.info() != Eigen::Success) {
     throw std::invalid_argument("FootFactor: the covariance is not positive definite");
@@ -115,11 +118,13 @@ WindowFactor FootFactorManager::makeFactor(SlidingWindow& window, Link& link) co
   const auto& fj = window.frameById(link.j);
   const Eigen::Map<const Eigen::Matrix<double, 9, 1>> sb(fi.speed_bias.data());
   const PoseBlock bi(fi.pose.data()), bj(fj.pose.data());
+  // The body velocity's error is the error of the estimate it was carried from: the factor
+  // takes it whole (FootFactor), the preintegration's per-sample noise leaves it out.
   FootVelocityNoise noise = noise_;
-  noise.body_velocity_cov = link.body_velocity_cov;
+  noise.body_velocity_cov = Mat3::Zero();
   const FootPreintegration pre = preintegrateFoot(leg, link.samples, sb.segment<3>(6), noise);
   auto cost = std::make_shared<FootFactor>(pre, leg.evaluate(link.q_i), leg.evaluate(link.q_j), noise_.joint_angle,
-                                           Pose(bi.R, bi.p), Pose(bj.R, bj.p));
+                                           Pose(bi.R, bi.p), Pose(bj.R, bj.p), link.body_velocity_cov);
   return {cost, nullptr, {const_cast<double*>(fi.pose.data()), const_cast<double*>(fj.pose.data())}};
 }
 

@@ -33,9 +33,15 @@ FootPose footPoseFromBody(const Pose& T_w_b, const FootKinematics& kin, Mat6* d_
 class FootFactor final : public ceres::SizedCostFunction<3, 7, 7> {
  public:
   /// The covariance is evaluated at the body poses given (their current estimates). Throws
-  /// std::invalid_argument if it is not positive definite.
+  /// std::invalid_argument if it is not positive definite. body_velocity_cov (body frame): of
+  /// the error of the body velocity the preintegration was built from. That velocity is an
+  /// estimate carried over the interval, so its error is one error for all samples, not noise
+  /// per sample: it enters once, through ∂Δs/∂δv (as white noise per sample it would count
+  /// for about 1/N of itself over N samples, and the factor would hold the estimate's velocity
+  /// as if it were known).
   FootFactor(const FootPreintegration& pre, const FootKinematics& kin_i, const FootKinematics& kin_j,
-             double joint_angle_sigma, const Pose& T_w_bi, const Pose& T_w_bj);
+             double joint_angle_sigma, const Pose& T_w_bi, const Pose& T_w_bj,
+             const Mat3& body_velocity_cov = Mat3::Zero());
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
   /// U with UᵀU = covariance⁻¹.
   const Mat3& sqrtInformation() const { return sqrt_info_; }
