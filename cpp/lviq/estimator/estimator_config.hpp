@@ -63,8 +63,8 @@ struct EstimatorConfig {
   /// The VIKO window; its use_depth_consistency is set from the mode, use_legs from the mode
   /// and viko_foot_factors.
   VikoConfig viko;
-  /// Foot factors (eq. 12) inside the VIKO window. Off by default: on the simulator they tilt
-  /// the window's solution (docs/viko.md); the legs then enter through the filter (LIKO's leg
+  /// Foot factors (eq. 12) inside the VIKO window. Off by default: on the simulator's corridor
+  /// they still make `full` worse (docs/viko.md "The foot factor"); the legs then enter through the filter (LIKO's leg
   /// residual at each scan, or in mode viko a leg update every legs_update_period, as in mode
   /// legs) and reach the window through its prior.
   bool viko_foot_factors = false;
