@@ -182,10 +182,4 @@ void FootFactorManager::afterDropSecondNewest(SlidingWindow& window, long gone) 
   links_ = std::move(kept);
 }
 
-std::vector<WindowFactor> FootFactorManager::factors() const {
-  std::vector<WindowFactor> out;
-  for (const Link& l : links_) out.push_back(l.factor);
-  return out;
-}
-
 }  // namespace lviq

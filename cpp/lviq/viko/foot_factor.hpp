@@ -74,7 +74,11 @@ class FootFactorManager {
   /// After window.dropSecondNewest() dropped frame `gone`: the two intervals around it become one.
   void afterDropSecondNewest(SlidingWindow& window, long gone);
   void reset() { links_.clear(); }
-  std::vector<WindowFactor> factors() const;
+  /// Calls fn on every foot factor in the window (as FeatureManager::forEachFactor).
+  template <typename Fn>
+  void forEachFactor(Fn&& fn) const {
+    for (const Link& l : links_) fn(l.factor);
+  }
 
  private:
   struct Link {

@@ -305,7 +305,11 @@ void GaussNewtonSystem::addPrior(const MarginalizationPrior& p, double const* co
 }
 
 void GaussNewtonSystem::eliminateDiagonal(double threshold, Eigen::MatrixXd* S, Eigen::VectorXd* s) const {
-  const_cast<GaussNewtonSystem*>(this)->ensureAllocated();
+  if (!allocated_) {  // no factor added: nothing known about the blocks
+    *S = Eigen::MatrixXd::Zero(dense_size_, dense_size_);
+    *s = Eigen::VectorXd::Zero(dense_size_);
+    return;
+  }
   Eigen::MatrixXd& out = *S;
   out = H_;
   *s = g_;

@@ -69,10 +69,7 @@ bool newestFrameCovariance(const WindowFactors& f, bool with_extrinsics, Eigen::
   system.addBlock(f.T_b_cr, 7, &manifold, extrinsic);
   for (double* l : f.features->inverseDepthBlocks()) system.addBlock(l, 1, nullptr, Kind::kDiagonal);
 
-  auto addOne = [&](const WindowFactor& w) { system.addFactor(*w.cost, w.loss.get(), w.blocks.data()); };
-  auto add = [&](const std::vector<WindowFactor>& factors) {
-    for (const WindowFactor& w : factors) addOne(w);
-  };
+  auto add = [&](const WindowFactor& w) { system.addFactor(*w.cost, w.loss.get(), w.blocks.data()); };
   for (int k = 1; k < n; ++k) {
     const SlidingWindow::Frame& prev = f.window->frame(k - 1);
     const SlidingWindow::Frame& frame = f.window->frame(k);
@@ -84,9 +81,9 @@ bool newestFrameCovariance(const WindowFactors& f, bool with_extrinsics, Eigen::
     const MarginalizationFactor factor(prior);
     system.addFactor(factor, nullptr, prior->addresses().data());
   }
-  if (f.filter_factors) add(*f.filter_factors);
-  f.features->forEachFactor(addOne);
-  if (f.feet) add(f.feet->factors());
+  if (f.filter_factors) std::for_each(f.filter_factors->begin(), f.filter_factors->end(), add);
+  f.features->forEachFactor(add);
+  if (f.feet) f.feet->forEachFactor(add);
 
   Eigen::MatrixXd S;
   Eigen::VectorXd s;
