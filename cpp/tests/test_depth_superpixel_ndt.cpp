@@ -136,5 +136,42 @@ TEST(DepthSuperpixel, SegmentationIsDeterministicAndChecksItsInput) {
                std::invalid_argument);
 }
 
+// The labels step may run ahead, on another thread (VikoModule::track): its labels must stay
+// the caller's after the next image, and must not depend on the images segmented before.
+TEST(DepthSuperpixel, LabelsAreTheCallersAndIndependentOfEarlierImages) {
+  const BandScene scene = bandScene();
+  cv::Mat other;
+  cv::flip(scene.image, other, 1);
+  SuperpixelDepthGrouper a(camera()), fresh(camera());
+  const cv::Mat first = a.segment(scene.image);
+  const cv::Mat kept = first.clone();
+  const cv::Mat second = a.segment(other);
+  EXPECT_GT(cv::countNonZero(first != second), 0);  // different images, different labels
+  EXPECT_EQ(cv::countNonZero(first != kept), 0);    // the second segmentation left the first alone
+  EXPECT_EQ(cv::countNonZero(a.segment(scene.image) != fresh.segment(scene.image)), 0);
+}
+
+// compute() is segment() then group(): the same cells, bit for bit.
+TEST(DepthSuperpixel, ComputeIsGroupOfSegment) {
+  const BandScene scene = bandScene();
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-2.0, 2.0), z(1.0, 8.0);
+  Eigen::Matrix3Xd points(3, 5000);
+  for (Eigen::Index i = 0; i < points.cols(); ++i) points.col(i) = Vec3(u(rng), u(rng), z(rng));
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = so3::Exp(Vec3(0.02, -0.03, 0.01));
+  SuperpixelDepthGrouper one(camera()), two(camera());
+  const SuperpixelDepthMap a = one.compute(scene.image, T, points);
+  const SuperpixelDepthMap b = two.group(two.segment(scene.image), T, points);
+  ASSERT_GT(a.cells.size(), 20u);
+  ASSERT_EQ(a.cells.size(), b.cells.size());
+  EXPECT_EQ(a.point_labels, b.point_labels);
+  EXPECT_EQ(a.cell_of_label, b.cell_of_label);
+  for (size_t k = 0; k < a.cells.size(); ++k) {
+    EXPECT_EQ(a.cells[k].mean, b.cells[k].mean);
+    EXPECT_EQ(a.cells[k].information, b.cells[k].information);
+  }
+}
+
 }  // namespace
 }  // namespace lviq

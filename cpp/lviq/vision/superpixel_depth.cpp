@@ -82,8 +82,8 @@ cv::Mat SuperpixelDepthGrouper::segment(const cv::Mat& image) {
   }
   seeds_->iterate(small_, options_.iterations);
   cv::Mat labels;
-  seeds_->getLabels(labels);
-  return labels;
+  seeds_->getLabels(labels);  // SEEDS' own buffer, which its next iterate() overwrites
+  return labels.clone();
 }
 
 SuperpixelDepthMap SuperpixelDepthGrouper::compute(const cv::Mat& image, const Eigen::Isometry3d& T_cam_points,

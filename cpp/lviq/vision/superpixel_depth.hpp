@@ -60,12 +60,18 @@ class SuperpixelDepthGrouper {
  public:
   explicit SuperpixelDepthGrouper(PinholeRadtanCamera camera, SuperpixelDepthOptions options = {});
 
-  /// SEEDS labels of an 8-bit mono image of the camera's size, at the reduced resolution.
+  /// The labels step: SEEDS labels of an 8-bit mono image of the camera's size, at the reduced
+  /// resolution, in a buffer of the caller's (the next call does not overwrite it). It uses this
+  /// object's SEEDS: one thread at a time. A segmentation does not depend on the earlier ones
+  /// (SEEDS starts again from its grid at every image), so two groupers of the same options give
+  /// the same labels, and labels can be computed ahead, on another thread (VikoModule::track).
   cv::Mat segment(const cv::Mat& image);
-  /// Segments the image and builds the NDT cells from the points (3xN, frame F).
+  /// Both steps: segments the image and builds the NDT cells from the points (3xN, frame F).
   SuperpixelDepthMap compute(const cv::Mat& image, const Eigen::Isometry3d& T_cam_points,
                              const Eigen::Matrix3Xd& points);
-  /// Same with labels from segment() (or any CV_32S map of the reduced size).
+  /// The grouping step, with labels from segment() (or any CV_32S map of the reduced size):
+  /// projects the points, groups them by label and fits the NDT cells. Const: it reads only
+  /// the camera and the options, so it may run while another thread segments.
   SuperpixelDepthMap group(const cv::Mat& labels, const Eigen::Isometry3d& T_cam_points,
                            const Eigen::Matrix3Xd& points) const;
 
