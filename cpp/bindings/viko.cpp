@@ -39,6 +39,7 @@ py::dict healthDict(const VikoHealth& h) {
   d["keyframe"] = h.keyframe;
   d["front_end_ms"] = h.front_end_ms;
   d["depth_ms"] = h.depth_ms;
+  d["superpixels_ms"] = h.superpixels_ms;
   d["solve_ms"] = h.solve_ms;
   d["covariance_ms"] = h.covariance_ms;
   d["solve_setup_ms"] = h.solve_setup_ms;

@@ -159,7 +159,7 @@ void Estimator::addStereo(double t, const cv::Mat& left, const cv::Mat& right) {
                  if (previous.valid()) previous.wait();
                  return viko->track(t, l, r, T_left_right);
                }).share();
-  frame_queue_.push_back(QueuedFrame{t, l, front_end_});  // in time order: later than the last one
+  frame_queue_.push_back(QueuedFrame{t, front_end_});  // in time order: later than the last one
   noteTime(t);
   process(newest_time_ - config_.max_latency);
 }

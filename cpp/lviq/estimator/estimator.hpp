@@ -66,10 +66,11 @@ class Estimator {
   /// A raw scan (LiDAR frame, per-point time offsets from its stamp). Throws
   /// std::invalid_argument when malformed (sizes), drops NaN points in preprocessing.
   void addScan(PointCloud scan);
-  /// A stereo pair (CV_8UC1, the cameras' sizes; copied). Its front end (KLT tracking) starts
-  /// at once on a worker thread, in frame order, overlapping the LiDAR update and the previous
-  /// window solve; a frame not later than the previous one is late (dropped, counted). Throws
-  /// std::invalid_argument when malformed. Ignored (counted) in modes without VIKO.
+  /// A stereo pair (CV_8UC1, the cameras' sizes; copied). Its front end (KLT tracking, and the
+  /// SEEDS superpixels of depth consistency) starts at once on a worker thread, in frame order,
+  /// overlapping the LiDAR update and the previous window solve; a frame not later than the
+  /// previous one is late (dropped, counted). Throws std::invalid_argument when malformed.
+  /// Ignored (counted) in modes without VIKO.
   void addStereo(double t, const cv::Mat& left, const cv::Mat& right);
   /// Processes everything still queued.
   void finish();
@@ -78,8 +79,11 @@ class Estimator {
   std::vector<Estimate> takeEstimates();
   /// Milliseconds per call, per module: "imu", "preprocess", "liko_update", "map_insert", "legs",
   /// and per stereo frame "viko" (the stereo step on the caller's thread, any wait for the
-  /// front end included), "viko_front_end" (on the worker), "viko_depth", "viko_solve" (incl.
-  /// the covariance).
+  /// front end included), "viko_front_end" (the tracking, on the worker), with depth
+  /// consistency "viko_superpixels" (the left image's SEEDS labels, on the worker after the
+  /// tracking) and "viko_depth" (on the caller's thread: the LiDAR points projected, grouped by
+  /// those labels, the NDT cells fitted and the factors added), "viko_solve" (incl. the
+  /// covariance and the slide).
   const std::map<std::string, std::vector<double>>& timings() const { return timings_; }
   const EstimatorCounters& counters() const { return counters_; }
   bool initialized() const { return propagator_.initialized(); }
@@ -102,8 +106,7 @@ class Estimator {
   };
   struct QueuedFrame {
     double t;
-    cv::Mat left;                                ///< for depth consistency's superpixels
-    std::shared_future<TrackedFrame> tracked;    ///< the front end, run on arrival
+    std::shared_future<TrackedFrame> tracked;  ///< the front end (incl. superpixels), run on arrival
   };
   void noteTime(double t);
   void process(double watermark);

@@ -24,7 +24,8 @@ void Estimator::handleStereo(const QueuedFrame& frame) {
   const bool carried = imu_only_.propagateTo(frame.t) == PropagationStatus::kOk;
   std::optional<ImuOnlyPrior> imu_only;
   if (carried && viko_->numFrames() > 0) imu_only = ImuOnlyPrior{imu_only_.state(), imu_only_.covariance()};
-  const VikoResult r = viko_->processTracked(tracked, frame.left, propagator_.state(), propagator_.covariance(),
+  // The frame's superpixel labels came with its tracks: the image is not needed here.
+  const VikoResult r = viko_->processTracked(tracked, cv::Mat(), propagator_.state(), propagator_.covariance(),
                                              imu_only ? &*imu_only : nullptr);
   if (r.updated) {
     propagator_.setStateKeepingHistory(r.state, r.covariance);
@@ -37,7 +38,10 @@ void Estimator::handleStereo(const QueuedFrame& frame) {
   const VikoHealth& vh = r.health;
   addTiming("viko", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
   addTiming("viko_front_end", vh.front_end_ms);
-  if (viko_->config().use_depth_consistency) addTiming("viko_depth", vh.depth_ms);
+  if (viko_->config().use_depth_consistency) {
+    addTiming("viko_superpixels", vh.superpixels_ms);
+    addTiming("viko_depth", vh.depth_ms);
+  }
   addTiming("viko_solve", vh.solve_ms + vh.covariance_ms + vh.slide_ms);
   Estimate e = makeEstimate(r.updated ? (viko_->config().use_legs ? "viko" : "vio") : "imu");
   addVikoHealth(e.health, r);

@@ -33,7 +33,8 @@ ImuSample interpolate(const ImuSample& a, const ImuSample& b, double t) {
 
 VikoModule::VikoModule(const VikoConfig& config, const PinholeRadtanCamera& cam0, const PinholeRadtanCamera& cam1,
                        const ImuNoise& noise, const RobotModel* robot)
-    : config_(config), cam0_(cam0), cam1_(cam1), noise_(noise), robot_(robot), grouper_(cam0, config.superpixels) {
+    : config_(config), cam0_(cam0), cam1_(cam1), noise_(noise), robot_(robot), grouper_(cam0, config.superpixels),
+      track_grouper_(cam0, config.superpixels) {
   if (config.use_legs) {
     if (robot == nullptr) throw std::invalid_argument("VikoConfig.use_legs: the foot factors need a robot model");
     feet_ = std::make_unique<FootFactorManager>(*robot, config.foot_noise);
@@ -160,13 +161,20 @@ TrackedFrame VikoModule::track(double t, const cv::Mat& left, const cv::Mat& rig
   f.mean_intensity = cv::mean(left)[0];
   f.tracks = tracker_->track(t, left, right);
   f.front_end_ms = msSince(t0);
+  if (config_.use_depth_consistency) {
+    const auto ts = Clock::now();
+    f.superpixel_labels = track_grouper_.segment(left);
+    f.superpixels_ms = msSince(ts);
+  }
   return f;
 }
 
 VikoResult VikoModule::processTracked(const TrackedFrame& frame, const cv::Mat& left, const State& prior,
                                       const StateCovariance& P_prior, const ImuOnlyPrior* imu_only) {
-  VikoResult r = processTracks(frame.t, frame.tracks, prior, P_prior, left, imu_only);
+  VikoResult r = process(frame.t, frame.tracks, prior, P_prior, left, frame.superpixel_labels, imu_only);
+  dropImuBefore(frame.t);
   r.health.front_end_ms = frame.front_end_ms;
+  r.health.superpixels_ms = frame.superpixels_ms;
   r.health.mean_intensity = frame.mean_intensity;
   if (!r.updated && frame.mean_intensity < config_.dark_mean_intensity &&
       r.health.tracked_features < config_.min_features) {
@@ -185,13 +193,18 @@ VikoResult VikoModule::processFrame(double t, const cv::Mat& left, const cv::Mat
 VikoResult VikoModule::processTracks(double t, const StereoFrameTracks& tracks, const State& prior,
                                      const StateCovariance& P_prior, const cv::Mat& image,
                                      const ImuOnlyPrior* imu_only) {
-  VikoResult r = process(t, tracks, prior, P_prior, image, imu_only);
-  while (imu_.size() > 1 && imu_[1].t <= t) imu_.pop_front();  // keep the sample before t
+  VikoResult r = process(t, tracks, prior, P_prior, image, cv::Mat(), imu_only);
+  dropImuBefore(t);
   return r;
 }
 
+void VikoModule::dropImuBefore(double t) {
+  while (imu_.size() > 1 && imu_[1].t <= t) imu_.pop_front();
+}
+
 VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const State& prior,
-                               const StateCovariance& P_prior, const cv::Mat& image, const ImuOnlyPrior* imu_only) {
+                               const StateCovariance& P_prior, const cv::Mat& image, const cv::Mat& labels,
+                               const ImuOnlyPrior* imu_only) {
   VikoResult result;
   result.t = t;
   result.state = prior;
@@ -290,7 +303,7 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
   }
   if (config_.use_depth_consistency && !lidar_.empty()) {
     const auto td = Clock::now();
-    h.depth_factors = addDepthFactors(tracks, image, prior, &h.ndt_cells);
+    h.depth_factors = addDepthFactors(tracks, image, labels, prior, &h.ndt_cells);
     h.depth_ms = msSince(td);
   }
 
@@ -433,8 +446,8 @@ void VikoModule::pruneFilterFactors() {
                         filter_factors_.end());
 }
 
-int VikoModule::addDepthFactors(const StereoFrameTracks& tracks, const cv::Mat& image, const State& prior,
-                                int* cells) {
+int VikoModule::addDepthFactors(const StereoFrameTracks& tracks, const cv::Mat& image, const cv::Mat& labels,
+                                const State& prior, int* cells) {
   size_t n = 0;
   for (const auto& scan : lidar_) n += scan.size();
   Eigen::Matrix3Xd points(3, static_cast<Eigen::Index>(n));
@@ -448,7 +461,9 @@ int VikoModule::addDepthFactors(const StereoFrameTracks& tracks, const cv::Mat& 
   iso.linear() = T_c_w.R;
   iso.translation() = T_c_w.t;
   SuperpixelDepthMap map;
-  if (!image.empty()) {
+  if (!labels.empty()) {
+    map = grouper_.group(labels, iso, points);
+  } else if (!image.empty()) {
     map = grouper_.compute(image, iso, points);
   } else {  // no image: a regular grid of about num_superpixels blocks
     const int ds = config_.superpixels.downscale;

@@ -118,6 +118,7 @@ struct VikoHealth {
   /// Ceres' own split of solve_ms (both solves): problem setup, Jacobian evaluation, linear solves.
   double solve_setup_ms = 0.0, solve_jacobian_ms = 0.0, solve_linear_ms = 0.0;
   double slide_ms = 0.0;  ///< marginalising or dropping a frame after the solve
+  double superpixels_ms = 0.0;  ///< SEEDS labels, in track() (not in depth_ms)
 };
 
 /// A stereo frame through the front end (KLT tracking, Sec. III-C-3), ready for the window.
@@ -125,7 +126,11 @@ struct TrackedFrame {
   double t = 0.0;
   StereoFrameTracks tracks;
   double mean_intensity = -1.0;  ///< of the left image
-  double front_end_ms = 0.0;
+  double front_end_ms = 0.0;     ///< the tracking
+  /// SEEDS labels of the left image for depth consistency (empty when it is off), computed
+  /// with the tracking so that the window's thread only groups the LiDAR points by them.
+  cv::Mat superpixel_labels;
+  double superpixels_ms = 0.0;
 };
 
 /// The filter's state at a frame as the IMU alone carries it from the result of the previous
@@ -169,9 +174,10 @@ class VikoModule {
   VikoResult processFrame(double t, const cv::Mat& left, const cv::Mat& right, const State& prior,
                           const StateCovariance& P_prior, const ImuOnlyPrior* imu_only = nullptr);
   /// processFrame in two steps. track() touches only the feature tracker (created on the first
-  /// call with the rig's T_left_right): it may run on another thread, one call at a time and in
-  /// frame order, while processTracked() handles an earlier frame. `left` is the frame's left
-  /// image (SEEDS superpixels of depth consistency).
+  /// call with the rig's T_left_right) and, with depth consistency, its own SEEDS (the frame's
+  /// superpixel labels): it may run on another thread, one call at a time and in frame order,
+  /// while processTracked() handles an earlier frame. `left` is the frame's left image, for
+  /// SEEDS only when `frame` has no labels.
   TrackedFrame track(double t, const cv::Mat& left, const cv::Mat& right, const Pose& T_left_right);
   VikoResult processTracked(const TrackedFrame& frame, const cv::Mat& left, const State& prior,
                             const StateCovariance& P_prior, const ImuOnlyPrior* imu_only = nullptr);
@@ -190,8 +196,10 @@ class VikoModule {
   std::optional<Vec3> featurePoint(int64_t track) const;
 
  private:
+  /// `labels`: the image's superpixels when known (track()), else SEEDS runs on `image` here.
   VikoResult process(double t, const StereoFrameTracks& tracks, const State& prior, const StateCovariance& P_prior,
-                     const cv::Mat& image, const ImuOnlyPrior* imu_only);
+                     const cv::Mat& image, const cv::Mat& labels, const ImuOnlyPrior* imu_only);
+  void dropImuBefore(double t);  ///< keeps the last sample before t
   /// The filter on the newest frame (`frame`, just added at the prior): its full prior on a
   /// window's first frame, afterwards the factor of its updates since the previous frame.
   /// Returns whether a factor was added; false with *error set when the covariance is unusable.
@@ -206,15 +214,16 @@ class VikoModule {
   std::function<Vec3(double)> bodyVelocityFrom(const SlidingWindow::Frame& from, double t_end) const;
   std::shared_ptr<ImuPreintegration> preintegrate(double t0, double t1, const Vec3& ba, const Vec3& bg,
                                                   std::string* error) const;
-  int addDepthFactors(const StereoFrameTracks& tracks, const cv::Mat& image, const State& prior,
-                      int* cells);
+  int addDepthFactors(const StereoFrameTracks& tracks, const cv::Mat& image, const cv::Mat& labels,
+                      const State& prior, int* cells);
 
   VikoConfig config_;
   PinholeRadtanCamera cam0_, cam1_;
   ImuNoise noise_;
   const RobotModel* robot_;
   std::unique_ptr<StereoFeatureTracker> tracker_;
-  SuperpixelDepthGrouper grouper_;
+  SuperpixelDepthGrouper grouper_;        ///< the window's thread (group; SEEDS without labels)
+  SuperpixelDepthGrouper track_grouper_;  ///< track()'s SEEDS, on the front end's thread
   std::deque<ImuSample> imu_;
   std::deque<std::vector<Vec3>> lidar_;
   std::unique_ptr<SlidingWindow> window_;
