@@ -51,7 +51,8 @@ def on_recording(recording: Path, mode: str, max_seconds, overrides, align_secon
         return list(values[np.isfinite(values)])
     print(f"viko bench: {recording.name} mode {mode}, {run.recording_seconds:.1f} s recorded, {len(solved)} frames "
           f"solved, 1-min load {load0:.1f} -> {load1:.1f}")
-    for label, name in [("front end (worker thread)", "viko_front_end"), ("depth consistency", "viko_depth"),
+    for label, name in [("front end (worker thread)", "viko_front_end"),
+                        ("superpixels (worker thread)", "viko_superpixels"), ("depth consistency", "viko_depth"),
                         ("solve + covariance + slide", "viko_solve")]:
         if run.timings.get(name):
             print(f"  {label:34s} {percentiles(run.timings[name])}")
@@ -116,7 +117,8 @@ def main(argv=None) -> int:
     print(f"viko bench: {len(frames)} EuRoC stereo pairs x {args.repeats}, window {config.window_size}, "
           f"{updated} frames solved, max drift {100 * max(drift):.2f} cm")
     print(f"  front end (track stereo pair)      {percentiles(col('front_end_ms'))}")
-    print(f"  depth consistency (SEEDS + NDT)    {percentiles(col('depth_ms'))}   "
+    print(f"  superpixels (SEEDS, in track)      {percentiles(col('superpixels_ms'))}")
+    print(f"  depth consistency (NDT + factors)  {percentiles(col('depth_ms'))}   "
           f"{len(world_points)} points, {np.mean(col('depth_factors')):.0f} factors/frame")
     print(f"  window solve (incl. outlier gate)  {percentiles(col('solve_ms'))}   "
           f"{np.mean(col('solve_iterations')):.1f} iterations, {np.mean(col('window_features')):.0f} features "
