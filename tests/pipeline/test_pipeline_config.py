@@ -10,6 +10,7 @@ import yaml
 from lviq import _core
 from lviq.datasets import RecordingError
 from lviq.pipeline import ConfigError, PipelineConfig, build_config, dump_config, load_config_file
+from lviq.pipeline.config import to_estimator_config
 from lviq.pipeline.layers import parse_override
 
 HAS_ESTIMATOR = hasattr(_core, "EstimatorConfig")
@@ -42,6 +43,23 @@ def test_preset_fills_noise_robot_and_extrinsics():
     assert cfg.legs.urdf == "go1.urdf" and cfg.legs.base_link == "imu_link"
     assert cfg.legs.feet == ["FR_foot", "FL_foot", "RR_foot", "RL_foot"]
     assert cfg.legs.joint_velocity_noise == pytest.approx(2.0e-2)
+
+
+@pytest.mark.skipif(not HAS_ESTIMATOR, reason="lviq._core built without the Estimator")
+def test_simulator_presets_hold_planted_feet_tighter_than_the_core_default():
+    """The simulator's point feet do not roll: its presets allow 1 cm/s of stance motion, the
+    core's default (for real feet) stays 5 cm/s; a file or --set still wins over the preset."""
+    core_default = _core.EstimatorConfig().legs_stance_velocity_sigma
+    assert core_default == pytest.approx(0.05)
+    for name in ("go1", "a1"):
+        cfg, _ = build_config(preset=name)
+        assert cfg.legs.stance_velocity_sigma == pytest.approx(0.01)
+        assert to_estimator_config(cfg).legs_stance_velocity_sigma == pytest.approx(0.01)
+    cfg, _ = build_config(preset="legkilo_go1")  # real Go1 recordings: the core's value
+    assert cfg.legs.stance_velocity_sigma is None
+    assert to_estimator_config(cfg).legs_stance_velocity_sigma == pytest.approx(core_default)
+    cfg, _ = build_config(preset="go1", overrides=["legs.stance_velocity_sigma=0.03"])
+    assert to_estimator_config(cfg).legs_stance_velocity_sigma == pytest.approx(0.03)
 
 
 def test_calibration_beside_the_recording_overrides_the_preset(recording):

@@ -101,6 +101,8 @@ class Noise(_Strict):
     gravity: float = 9.81
     joint_position_noise: Optional[float] = None  # rad
     joint_velocity_noise: Optional[float] = None  # rad/s
+    # m/s: how fast a planted foot's kinematic point may move (rolling, flex); legs.stance_velocity_sigma
+    stance_velocity_sigma: Optional[float] = None
 
 
 class Lidar(_Strict):

@@ -95,7 +95,8 @@ def preset_layer(preset: Optional[Preset]) -> dict:
     imu = {k: getattr(noise, k) for k in ("accel_noise_density", "gyro_noise_density", "accel_random_walk",
                                           "gyro_random_walk", "gravity")}
     legs = {"urdf": robot.urdf, "base_link": robot.imu_link if robot.urdf else None, "feet": robot.feet or None,
-            "joint_position_noise": noise.joint_position_noise, "joint_velocity_noise": noise.joint_velocity_noise}
+            "joint_position_noise": noise.joint_position_noise, "joint_velocity_noise": noise.joint_velocity_noise,
+            "stance_velocity_sigma": noise.stance_velocity_sigma}
     layer = {"imu": imu, "legs": legs, "extrinsics": preset.extrinsics.model_dump()}
     out = {section: {k: v for k, v in values.items() if v is not None} for section, values in layer.items()}
     out["cameras"] = {name: cam.model_dump() for name, cam in preset.cameras.items()}

@@ -30,6 +30,10 @@ noise:
   gravity: 9.81
   joint_position_noise: 1.0e-3
   joint_velocity_noise: 2.0e-2
+  # The simulator's feet are points that stay exactly where they land (no rolling, no flex): a
+  # planted foot moves only by the leg model's own error, so 1 cm/s here, not the core's 5 cm/s
+  # for a real rubber foot (docs/liko.md section 3 has the sweep over the built-in scenarios).
+  stance_velocity_sigma: 0.01
 lidar:
   model: vlp16
 stereo_tolerance: 1.0e-3
