@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cmath>
 #include <memory>
 #include <vector>
 
@@ -241,6 +243,63 @@ TEST(SlidingWindow, FeatureSlotsGiveTheSameSolutionAsCeresOwnOrdering) {
   ASSERT_EQ(with_slots.size(), with_ceres.size());
   for (size_t i = 0; i < with_slots.size(); ++i) EXPECT_NEAR(with_slots[i], with_ceres[i], 1e-9) << i;
   EXPECT_LT(again, third);  // feature 2's slot, below the one feature 100 had
+}
+
+// The polish after the outlier gate: a solve after removeFeatures reuses the last solve's
+// problem, the removed features' factors switched off and their inverse depths held. It must
+// give the solution of the same window built without them, to the bit.
+TEST(SlidingWindow, ASolveAfterRemovingFeaturesIsTheSolveOfTheWindowWithoutThem) {
+  const AnalyticTrajectory traj;
+  const SlidingWindowConfig config = testConfig(4, ceres::DENSE_SCHUR);
+  SlidingWindow kept(config), fresh(config);
+  SlidingWindow* windows[] = {&kept, &fresh};
+  double prev = 0.0;
+  for (int k = 0; k < 4; ++k) {
+    const double t = 0.25 * k;
+    std::shared_ptr<ImuPreintegration> imu;  // shared: both windows repropagate the same one
+    if (k > 0) imu = testing::preintegrate(traj, prev, t - prev, 200.0, kBa, kBg, Vec3::Zero(), Vec3::Zero(), kNoise);
+    Vec9 sb = Vec9::Zero();
+    sb.head<3>() = traj.velocity(t) + Vec3(0.05, -0.05, 0.03);
+    for (SlidingWindow* w : windows) {
+      w->addFrame(t, traj.position(t) + Vec3(0.05, 0.03, -0.04), traj.rotation(t) * so3::Exp(Vec3(0.02, -0.01, 0.02)),
+                  sb, imu);
+    }
+    prev = t;
+  }
+  std::vector<double*> depths[2];
+  for (int n = 0; n < 2; ++n) {
+    anchorFirstFrame(*windows[n], traj);
+    for (int i = 0; i < 6; ++i) {
+      // Features 1 and 4 are outliers: their landmark is off by 0.5 m.
+      const Vec3 landmark = Vec3(2.0 + i, -1.0 + 0.5 * i, 1.0) + ((i == 1 || i == 4) ? Vec3(0.5, 0.0, 0.0) : Vec3::Zero());
+      depths[n].push_back(windows[n]->addFeature(i, windows[n]->frame(0).id, 0.2));
+      for (int k = 0; k < 4; ++k) {
+        windows[n]->addFactor(std::make_shared<InverseDepthFactor>(landmark, 1e-2), nullptr,
+                              {windows[n]->frame(k).pose.data(), depths[n].back()});
+      }
+    }
+  }
+  ASSERT_TRUE(kept.solve().IsSolutionUsable());
+  ASSERT_TRUE(kept.solve().IsSolutionUsable());  // the biases settle (a repropagation rebuilds)
+  // The fresh window starts where the kept one is now.
+  for (int k = 0; k < 4; ++k) {
+    fresh.frame(k).pose = kept.frame(k).pose;
+    fresh.frame(k).speed_bias = kept.frame(k).speed_bias;
+  }
+  for (size_t i = 0; i < depths[0].size(); ++i) *depths[1][i] = *depths[0][i];
+  const std::array<double, 7> before = kept.frame(3).pose;
+  for (SlidingWindow* w : windows) w->removeFeatures({1, 4});
+  const ceres::Solver::Summary polish = kept.solve(5), rebuilt = fresh.solve(5);
+  ASSERT_TRUE(polish.IsSolutionUsable() && rebuilt.IsSolutionUsable());
+  // The kept problem was solved (it still holds the 8 switched-off factors), and it mattered.
+  EXPECT_EQ(polish.num_residual_blocks, rebuilt.num_residual_blocks + 8);
+  EXPECT_GT(std::abs(kept.frame(3).pose[0] - before[0]), 1e-6);
+  EXPECT_EQ(polish.final_cost, rebuilt.final_cost);
+  for (int k = 0; k < 4; ++k) {
+    for (int i = 0; i < 7; ++i) EXPECT_EQ(kept.frame(k).pose[i], fresh.frame(k).pose[i]) << k << " " << i;
+    for (int i = 0; i < 9; ++i) EXPECT_EQ(kept.frame(k).speed_bias[i], fresh.frame(k).speed_bias[i]) << k << " " << i;
+  }
+  for (int i : {0, 2, 3, 5}) EXPECT_EQ(*depths[0][i], *depths[1][i]) << i;
 }
 
 TEST(SlidingWindow, RejectsInconsistentFrames) {
