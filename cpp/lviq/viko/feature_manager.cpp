@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "lviq/viko/pose_manifold.hpp"
 
@@ -165,20 +166,40 @@ int FeatureManager::removeOutliers(SlidingWindow& window) {
     if (p.z() <= 1e-6) return INFINITY;
     return focal.cwiseProduct(obs - p.head<2>() / p.z()).norm();
   };
+  // Each window frame's cameras once (world -> left, world -> right, left -> world), not per
+  // observation: the same products, so the same numbers.
+  struct FrameCameras {
+    long id;
+    Pose T_cl_w, T_cr_w, T_w_cl;
+  };
+  std::vector<FrameCameras> cameras;
+  for (int k = 0; k < window.numFrames(); ++k) {
+    const auto& frame = window.frame(k);
+    const Pose T_w_b = readPose(frame.pose.data());
+    cameras.push_back({frame.id, (T_w_b * T_b_cl).inverse(), (T_w_b * T_b_cr).inverse(), T_w_b * T_b_cl});
+  }
+  auto camerasOf = [&](long id) -> const FrameCameras& {
+    for (const auto& c : cameras) {
+      if (c.id == id) return c;
+    }
+    throw std::out_of_range("FeatureManager::removeOutliers: an observation's frame is not in the window");
+  };
   std::vector<int64_t> outliers;
   for (const auto& [id, f] : features_) {
     if (f.inverse_depth == nullptr) continue;  // pending: not solved
-    const Vec3 p_w = pointWorld(window, f);
+    const Vec3 p_w = camerasOf(f.anchor).T_w_cl * (bearing(f.anchor_left) / *f.inverse_depth);  // pointWorld
     double worst = *f.inverse_depth > 0.0 ? 0.0 : INFINITY;  // behind the anchor camera
     for (const auto& [frame, obs] : f.observations) {
-      const Pose T_w_b = readPose(window.frameById(frame).pose.data());
-      if (frame != f.anchor) worst = std::max(worst, pixelError(o.left_focal, obs.left, (T_w_b * T_b_cl).inverse() * p_w));
-      if (obs.right) worst = std::max(worst, pixelError(o.right_focal, *obs.right, (T_w_b * T_b_cr).inverse() * p_w));
+      const FrameCameras& c = camerasOf(frame);
+      if (frame != f.anchor) worst = std::max(worst, pixelError(o.left_focal, obs.left, c.T_cl_w * p_w));
+      if (obs.right) worst = std::max(worst, pixelError(o.right_focal, *obs.right, c.T_cr_w * p_w));
     }
     if (!(worst <= config_.max_reprojection_error)) outliers.push_back(id);
   }
+  std::vector<long> keys;
+  for (int64_t id : outliers) keys.push_back(features_.at(id).key);
+  window.removeFeatures(keys);  // one pass over the window's factors
   for (int64_t id : outliers) {
-    window.removeFeature(features_.at(id).key);
     features_.erase(id);
     rejected_.insert(id);
   }
