@@ -245,9 +245,9 @@ TEST(SlidingWindow, FeatureSlotsGiveTheSameSolutionAsCeresOwnOrdering) {
   EXPECT_LT(again, third);  // feature 2's slot, below the one feature 100 had
 }
 
-// The polish after the outlier gate: a solve after removeFeatures reuses the last solve's
-// problem, the removed features' factors switched off and their inverse depths held. It must
-// give the solution of the same window built without them, to the bit.
+// The polish after the outlier gate: removeFeatures takes the features and every factor on
+// them out in one pass; the solve after it is the solve of the same window built without them,
+// to the bit.
 TEST(SlidingWindow, ASolveAfterRemovingFeaturesIsTheSolveOfTheWindowWithoutThem) {
   const AnalyticTrajectory traj;
   const SlidingWindowConfig config = testConfig(4, ceres::DENSE_SCHUR);
@@ -266,12 +266,17 @@ TEST(SlidingWindow, ASolveAfterRemovingFeaturesIsTheSolveOfTheWindowWithoutThem)
     }
     prev = t;
   }
+  // Features 1 and 4 are outliers (their landmark is off by 0.5 m); the fresh window never has them.
   std::vector<double*> depths[2];
   for (int n = 0; n < 2; ++n) {
     anchorFirstFrame(*windows[n], traj);
     for (int i = 0; i < 6; ++i) {
-      // Features 1 and 4 are outliers: their landmark is off by 0.5 m.
-      const Vec3 landmark = Vec3(2.0 + i, -1.0 + 0.5 * i, 1.0) + ((i == 1 || i == 4) ? Vec3(0.5, 0.0, 0.0) : Vec3::Zero());
+      const bool outlier = i == 1 || i == 4;
+      if (outlier && windows[n] == &fresh) {
+        depths[n].push_back(nullptr);
+        continue;
+      }
+      const Vec3 landmark = Vec3(2.0 + i, -1.0 + 0.5 * i, 1.0) + (outlier ? Vec3(0.5, 0.0, 0.0) : Vec3::Zero());
       depths[n].push_back(windows[n]->addFeature(i, windows[n]->frame(0).id, 0.2));
       for (int k = 0; k < 4; ++k) {
         windows[n]->addFactor(std::make_shared<InverseDepthFactor>(landmark, 1e-2), nullptr,
@@ -280,19 +285,21 @@ TEST(SlidingWindow, ASolveAfterRemovingFeaturesIsTheSolveOfTheWindowWithoutThem)
     }
   }
   ASSERT_TRUE(kept.solve().IsSolutionUsable());
-  ASSERT_TRUE(kept.solve().IsSolutionUsable());  // the biases settle (a repropagation rebuilds)
+  ASSERT_TRUE(kept.solve().IsSolutionUsable());  // the biases settle
   // The fresh window starts where the kept one is now.
   for (int k = 0; k < 4; ++k) {
     fresh.frame(k).pose = kept.frame(k).pose;
     fresh.frame(k).speed_bias = kept.frame(k).speed_bias;
   }
-  for (size_t i = 0; i < depths[0].size(); ++i) *depths[1][i] = *depths[0][i];
+  for (size_t i = 0; i < depths[0].size(); ++i) {
+    if (depths[1][i]) *depths[1][i] = *depths[0][i];
+  }
   const std::array<double, 7> before = kept.frame(3).pose;
-  for (SlidingWindow* w : windows) w->removeFeatures({1, 4});
+  kept.removeFeatures({1, 4, 77});  // 77: unknown, ignored
   const ceres::Solver::Summary polish = kept.solve(5), rebuilt = fresh.solve(5);
   ASSERT_TRUE(polish.IsSolutionUsable() && rebuilt.IsSolutionUsable());
-  // The kept problem was solved (it still holds the 8 switched-off factors), and it mattered.
-  EXPECT_EQ(polish.num_residual_blocks, rebuilt.num_residual_blocks + 8);
+  // The removed features' 8 factors are gone, and removing them mattered.
+  EXPECT_EQ(polish.num_residual_blocks, rebuilt.num_residual_blocks);
   EXPECT_GT(std::abs(kept.frame(3).pose[0] - before[0]), 1e-6);
   EXPECT_EQ(polish.final_cost, rebuilt.final_cost);
   for (int k = 0; k < 4; ++k) {

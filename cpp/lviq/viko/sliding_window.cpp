@@ -6,44 +6,11 @@
 
 #include "lviq/viko/imu_factor.hpp"
 #include "lviq/viko/pose_manifold.hpp"
-#include "lviq/viko/zero_evaluation.hpp"
 
 namespace lviq {
 namespace {
 bool contains(const std::vector<const double*>& v, const double* x) { return std::find(v.begin(), v.end(), x) != v.end(); }
 }  // namespace
-
-// A window factor as the problem holds it: switched off (zero residuals and Jacobians) when
-// removeFeatures takes it out of the window after a solve, so that the same problem can be
-// solved again without it. Zero rows and a constant λ add exact zeros to every sum Ceres
-// forms, so the solve is the one a problem without them would give, to the bit (removing
-// residual blocks instead would reorder the others' rows, and so the sums).
-class SlidingWindow::SwitchableCost final : public ceres::CostFunction {
- public:
-  explicit SwitchableCost(const ceres::CostFunction* inner) : inner_(inner) {
-    set_num_residuals(inner->num_residuals());
-    *mutable_parameter_block_sizes() = inner->parameter_block_sizes();
-  }
-  void switchOff() { off_ = true; }
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
-    return off_ ? zeroEvaluation(*this, residuals, jacobians) : inner_->Evaluate(parameters, residuals, jacobians);
-  }
-
- private:
-  const ceres::CostFunction* inner_;
-  bool off_ = false;
-};
-
-struct SlidingWindow::SolvedProblem {
-  std::unique_ptr<ceres::Problem> problem;
-  std::vector<std::unique_ptr<ImuFactor>> imu_factors;
-  std::unique_ptr<MarginalizationFactor> prior_factor;
-  std::vector<Factor> removed;                  ///< taken out since, kept alive for the problem
-  std::vector<std::unique_ptr<double>> removed_overflow;  ///< their λ outside depth_slots_
-  std::vector<double*> removed_depths;          ///< the removed features' λ, constant in the problem
-};
-
-SlidingWindow::~SlidingWindow() = default;
 
 SlidingWindow::SlidingWindow(const SlidingWindowConfig& config)
     : config_(config), pose_manifold_(std::make_shared<PoseManifold>()),
@@ -54,7 +21,6 @@ SlidingWindow::SlidingWindow(const SlidingWindowConfig& config)
 long SlidingWindow::addFrame(double t, const Vec3& p, const Mat3& R, const Vec9& speed_bias,
                              std::shared_ptr<ImuPreintegration> imu) {
   if (numFrames() >= config_.size) throw std::invalid_argument("SlidingWindow::addFrame: the window is full");
-  solved_.reset();
   if (!frames_.empty()) {
     if (!imu) throw std::invalid_argument("SlidingWindow::addFrame: no IMU preintegration from the previous frame");
     if (std::abs(imu->startTime() - frames_.back()->t) > 1e-6 || std::abs(imu->endTime() - t) > 1e-6) {
@@ -94,7 +60,6 @@ SlidingWindow::FactorId SlidingWindow::addStatePrior(long frame, const Eigen::Ma
 double* SlidingWindow::addFeature(long feature, long anchor_frame, double inverse_depth) {
   frameById(anchor_frame);  // throws if unknown
   if (features_.count(feature)) throw std::invalid_argument("SlidingWindow::addFeature: feature already in the window");
-  solved_.reset();  // before a freed slot, which the kept problem may still hold, is reused
   auto& f = features_[feature];
   f = std::make_unique<Feature>();
   f->anchor_frame = anchor_frame;
@@ -133,20 +98,10 @@ void SlidingWindow::removeFeatures(const std::vector<long>& features) {
     if (it != features_.end()) blocks.push_back(it->second->inverse_depth);
   }
   if (blocks.empty()) return;
-  std::vector<Factor> taken = takeFactorsTouching(blocks);
-  if (solved_) {  // the kept problem goes on without them (SwitchableCost)
-    for (Factor& f : taken) f.in_problem->switchOff();
-    for (const double* b : blocks) {
-      solved_->problem->SetParameterBlockConstant(const_cast<double*>(b));
-      solved_->removed_depths.push_back(const_cast<double*>(b));
-    }
-    for (Factor& f : taken) solved_->removed.push_back(std::move(f));
-  }
+  takeFactorsTouching(blocks);  // one pass over the factors for all of them
   for (long id : features) {
     const auto it = features_.find(id);
-    if (it == features_.end()) continue;
-    if (solved_ && it->second->overflow) solved_->removed_overflow.push_back(std::move(it->second->overflow));
-    eraseFeature(it);
+    if (it != features_.end()) eraseFeature(it);
   }
 }
 
@@ -155,7 +110,6 @@ void SlidingWindow::addExternalBlock(double* block, int size, std::shared_ptr<co
   if (block == nullptr || size <= 0 || (manifold && manifold->AmbientSize() != size)) {
     throw std::invalid_argument("SlidingWindow::addExternalBlock: bad block");
   }
-  solved_.reset();
   externals_[block] = {size, std::move(manifold), constant};
   blocks_.insert(block);
 }
@@ -179,9 +133,7 @@ SlidingWindow::FactorId SlidingWindow::addFactor(std::shared_ptr<ceres::CostFunc
   for (const double* b : blocks) {
     if (!knownBlock(b)) throw std::invalid_argument("SlidingWindow::addFactor: a block is not in the window");
   }
-  solved_.reset();
-  auto in_problem = std::make_shared<SwitchableCost>(cost.get());
-  factors_[next_factor_id_] = {std::move(cost), std::move(loss), std::move(blocks), std::move(in_problem)};
+  factors_[next_factor_id_] = {std::move(cost), std::move(loss), std::move(blocks)};
   return next_factor_id_++;
 }
 
@@ -208,14 +160,12 @@ std::vector<long> SlidingWindow::featuresAnchoredIn(long frame) const {
   return ids;
 }
 
-void SlidingWindow::buildProblem() {
-  solved_ = std::make_unique<SolvedProblem>();
+ceres::Solver::Summary SlidingWindow::solve(int max_iterations) {
   ceres::Problem::Options problem_options;
   problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  solved_->problem = std::make_unique<ceres::Problem>(problem_options);
-  ceres::Problem& problem = *solved_->problem;
+  ceres::Problem problem(problem_options);
   for (const auto& f : frames_) {
     problem.AddParameterBlock(f->pose.data(), 7, const_cast<ceres::Manifold*>(pose_manifold_.get()));
     problem.AddParameterBlock(f->speed_bias.data(), 9);
@@ -226,32 +176,22 @@ void SlidingWindow::buildProblem() {
     if (e.constant) problem.SetParameterBlockConstant(block);
   }
   // IMU factors about the current bias estimates (repropagated when they moved too far).
+  std::vector<std::unique_ptr<ImuFactor>> imu_factors;
   for (size_t k = 1; k < frames_.size(); ++k) {
     Frame& prev = *frames_[k - 1];
     Frame& cur = *frames_[k];
     const Eigen::Map<const Vec9> sb(prev.speed_bias.data());
     cur.imu->updateBias(sb.segment<3>(3), sb.segment<3>(6), config_.bias_repropagation_threshold);
-    solved_->imu_factors.push_back(std::make_unique<ImuFactor>(cur.imu, config_.gravity));
-    problem.AddResidualBlock(solved_->imu_factors.back().get(), nullptr, prev.pose.data(), prev.speed_bias.data(),
+    imu_factors.push_back(std::make_unique<ImuFactor>(cur.imu, config_.gravity));
+    problem.AddResidualBlock(imu_factors.back().get(), nullptr, prev.pose.data(), prev.speed_bias.data(),
                              cur.pose.data(), cur.speed_bias.data());
   }
+  std::unique_ptr<MarginalizationFactor> prior_factor;
   if (prior_) {
-    solved_->prior_factor = std::make_unique<MarginalizationFactor>(prior_);
-    problem.AddResidualBlock(solved_->prior_factor.get(), nullptr, prior_->addresses());
+    prior_factor = std::make_unique<MarginalizationFactor>(prior_);
+    problem.AddResidualBlock(prior_factor.get(), nullptr, prior_->addresses());
   }
-  for (auto& [id, f] : factors_) problem.AddResidualBlock(f.in_problem.get(), f.loss.get(), f.blocks);
-}
-
-ceres::Solver::Summary SlidingWindow::solve(int max_iterations) {
-  // The kept problem holds each IMU factor's square-root information: a repropagated
-  // preintegration needs a new one, and so a new problem.
-  bool repropagated = false;
-  for (size_t k = 1; k < frames_.size(); ++k) {
-    const Eigen::Map<const Vec9> sb(frames_[k - 1]->speed_bias.data());
-    repropagated |= frames_[k]->imu->updateBias(sb.segment<3>(3), sb.segment<3>(6), config_.bias_repropagation_threshold);
-  }
-  if (!solved_ || repropagated) buildProblem();
-  ceres::Problem& problem = *solved_->problem;
+  for (auto& [id, f] : factors_) problem.AddResidualBlock(f.cost.get(), f.loss.get(), f.blocks);
 
   ceres::Solver::Options options;
   options.linear_solver_type = config_.linear_solver;
@@ -268,8 +208,6 @@ ceres::Solver::Summary SlidingWindow::solve(int max_iterations) {
     // window order, and the external blocks (by address, as Ceres would take them).
     auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
     for (auto& [id, feature] : features_) ordering->AddElementToGroup(feature->inverse_depth, 0);
-    // The problem's removed λ (constant): Ceres takes them out of the ordering again.
-    for (double* b : solved_->removed_depths) ordering->AddElementToGroup(b, 0);
     int group = 1;
     for (const auto& f : frames_) {
       ordering->AddElementToGroup(f->pose.data(), group);
@@ -284,7 +222,6 @@ ceres::Solver::Summary SlidingWindow::solve(int max_iterations) {
 }
 
 void SlidingWindow::marginalize(const std::vector<Factor>& factors, const std::vector<const double*>& dropped) {
-  solved_.reset();
   Marginalization marg;
   for (const auto& f : frames_) marg.setManifold(f->pose.data(), pose_manifold_);
   for (const auto& [block, e] : externals_) {
@@ -307,7 +244,6 @@ void SlidingWindow::marginalize(const std::vector<Factor>& factors, const std::v
 
 std::vector<long> SlidingWindow::marginalizeOldest() {
   if (numFrames() < 2) throw std::logic_error("SlidingWindow::marginalizeOldest: needs two frames");
-  solved_.reset();
   Frame& oldest = *frames_[0];
   Frame& next = *frames_[1];
   const std::vector<long> gone = featuresAnchoredIn(oldest.id);
@@ -330,7 +266,6 @@ std::vector<long> SlidingWindow::marginalizeOldest() {
 
 std::vector<long> SlidingWindow::dropSecondNewest() {
   if (numFrames() < 3) throw std::logic_error("SlidingWindow::dropSecondNewest: needs three frames");
-  solved_.reset();
   Frame& gone_frame = *frames_[frames_.size() - 2];
   Frame& newest = *frames_.back();
   const std::vector<long> gone = featuresAnchoredIn(gone_frame.id);

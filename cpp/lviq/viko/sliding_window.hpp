@@ -51,7 +51,6 @@ class SlidingWindow {
   using FactorId = long;
 
   explicit SlidingWindow(const SlidingWindowConfig& config = {});
-  ~SlidingWindow();
 
   /// Appends a frame with an initial guess; `imu` must start at the previous frame's time and
   /// end at t (required unless the window is empty). Returns the frame id. Throws
@@ -77,8 +76,7 @@ class SlidingWindow {
                      std::vector<double*> blocks);
 
   /// Repropagates the preintegrations whose bias moved and solves eq. 6 with Ceres.
-  /// max_iterations < 0: the config's. A solve after one where only features were removed
-  /// since (the polish after the outlier gate) reuses that solve's ceres::Problem.
+  /// max_iterations < 0: the config's.
   ceres::Solver::Summary solve(int max_iterations = -1);
 
   /// Marginalises the oldest frame: every factor on it (and on the features it anchors) goes
@@ -113,24 +111,16 @@ class SlidingWindow {
     std::shared_ptr<const ceres::Manifold> manifold;
     bool constant = false;
   };
-  // `cost` as a solve's problem holds it (switched off when removeFeatures takes it).
-  class SwitchableCost;
   struct Factor {
     std::shared_ptr<ceres::CostFunction> cost;
     std::shared_ptr<ceres::LossFunction> loss;
     std::vector<double*> blocks;
-    std::shared_ptr<SwitchableCost> in_problem;
   };
-
-  // The last solve's ceres::Problem and what it points to (sliding_window.cpp).
-  struct SolvedProblem;
 
   bool knownBlock(const double* block) const;
   std::shared_ptr<const ceres::Manifold> manifoldOf(const double* block) const;
   // Factors touching any block in `blocks`, removed from the window.
   std::vector<Factor> takeFactorsTouching(const std::vector<const double*>& blocks);
-  // Builds the problem of the window as it is now into solved_.
-  void buildProblem();
   // The new prior: `factors` (and the old prior) linearised, `dropped` eliminated.
   void marginalize(const std::vector<Factor>& factors, const std::vector<const double*>& dropped);
   std::vector<long> featuresAnchoredIn(long frame) const;
@@ -154,8 +144,6 @@ class SlidingWindow {
   std::map<FactorId, Factor> factors_;
   std::unordered_set<const double*> blocks_;  ///< every frame, feature and external block (knownBlock)
   std::shared_ptr<const MarginalizationPrior> prior_;
-  // Kept until the window changes other than by removeFeatures (then reused by solve()).
-  std::unique_ptr<SolvedProblem> solved_;
 };
 
 }  // namespace lviq
