@@ -51,6 +51,7 @@ def test_metrics_are_sane(first_run, smoke_dir):
     assert m["ate_rmse_m"] < 0.05 * m["path_length_m"], m  # a working odometry, not a paper figure
     assert m["ate_mean_m"] <= m["ate_rmse_m"] and m["rpe_trans_rmse_m"] < 0.2 and m["rpe_rot_rmse_deg"] < 5
     assert m["alignment"]["method"] == "umeyama_se3"
+    assert m["alignment"]["seconds_to_align"] == 50.0  # as lviq bench, not the first 500 poses
 
 
 def test_timing_and_config(first_run):

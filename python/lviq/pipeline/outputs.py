@@ -68,10 +68,15 @@ def write_outputs(result: RunResult, folder, truth: Optional[Trajectory] = None,
     out.ground_truth = truth
     if truth is None or len(result.trajectory) == 0:
         return out
-    from lviq.eval import EvalInputError, evaluate, plot_trajectories
+    from lviq.eval import EvalInputError, EvalSettings, evaluate, plot_trajectories
 
+    # Aligned on the first 50 s as `lviq bench` does (`lviq eval --align-seconds 50`): the paper's
+    # 500 poses at a LiDAR rate. Counted in poses, a mode that also emits a pose per camera frame
+    # would be aligned on its first 20 s only, on campus_trot a straight walk.
+    settings = EvalSettings(align="first_seconds")
     try:
-        metrics = evaluate(result.trajectory, truth, est_name=str(folder / "trajectory.tum"), gt_name=truth_name or "ground truth")
+        metrics = evaluate(result.trajectory, truth, settings, est_name=str(folder / "trajectory.tum"),
+                           gt_name=truth_name or "ground truth")
     except EvalInputError as exc:
         out.warnings.append(f"no metrics: {exc}")
         return out
