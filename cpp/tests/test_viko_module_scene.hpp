@@ -131,4 +131,25 @@ struct StereoScene {
   }
 };
 
+/// The IMU noise the scene's tests give the VIKO module.
+inline ImuNoise sceneNoise() {
+  ImuNoise n;
+  n.accel_noise_density = 0.01;
+  n.gyro_noise_density = 1e-3;
+  n.accel_random_walk = 1e-4;
+  n.gyro_random_walk = 1e-5;
+  return n;
+}
+
+/// The filter's covariance the scene's tests start from (the state near the truth).
+inline StateCovariance initialCovariance() {
+  StateCovariance P = StateCovariance::Zero();
+  P.diagonal().segment<3>(StateIndex::kP).setConstant(1e-6);
+  P.diagonal().segment<3>(StateIndex::kR).setConstant(1e-6);
+  P.diagonal().segment<3>(StateIndex::kV).setConstant(1e-4);
+  P.diagonal().segment<3>(StateIndex::kBg).setConstant(2.5e-5);  // 5 mrad/s
+  P.diagonal().segment<3>(StateIndex::kBa).setConstant(2.5e-3);  // 0.05 m/s²
+  return P;
+}
+
 }  // namespace lviq::testing

@@ -14,16 +14,8 @@
 namespace lviq {
 namespace {
 
+using testing::sceneNoise;
 using testing::StereoScene;
-
-ImuNoise noise() {
-  ImuNoise n;
-  n.accel_noise_density = 0.01;
-  n.gyro_noise_density = 1e-3;
-  n.accel_random_walk = 1e-4;
-  n.gyro_random_walk = 1e-5;
-  return n;
-}
 
 /// A textured grey image of the scene camera's size: blocks of grey levels plus noise, which
 /// SEEDS cuts into superpixels along the blocks; `seed` changes it.
@@ -44,9 +36,9 @@ TEST(VikoSuperpixelLabels, TrackHandsTheLeftImagesLabelsWithDepthConsistencyOnly
   const Pose T_left_right = scene.T_b_cl.inverse() * scene.T_b_cr;
   VikoConfig config;
   config.use_depth_consistency = true;
-  VikoModule with(config, scene.cam, scene.cam, noise());
+  VikoModule with(config, scene.cam, scene.cam, sceneNoise());
   config.use_depth_consistency = false;
-  VikoModule without(config, scene.cam, scene.cam, noise());
+  VikoModule without(config, scene.cam, scene.cam, sceneNoise());
   SuperpixelDepthGrouper grouper(scene.cam, config.superpixels);
   for (int k = 0; k < 3; ++k) {
     const cv::Mat left = texturedImage(scene.cam, k), right = texturedImage(scene.cam, k + 1);
@@ -64,7 +56,7 @@ TEST(VikoSuperpixelLabels, TrackHandsTheLeftImagesLabelsWithDepthConsistencyOnly
 
 TEST(VikoSuperpixelLabels, TheWindowGivenTheLabelsGivesTheSameResultAsSeedsOnTheImage) {
   const StereoScene scene;
-  const ImuNoise n = noise();
+  const ImuNoise n = sceneNoise();
   VikoConfig config;
   config.use_depth_consistency = true;
   config.w_co = 1.0;  // a strong pull: a difference in the cells would show in the states
@@ -75,12 +67,7 @@ TEST(VikoSuperpixelLabels, TheWindowGivenTheLabelsGivesTheSameResultAsSeedsOnThe
   State x0 = scene.trueState(0.0);
   x0.ba.setZero();
   x0.bg.setZero();
-  StateCovariance P0 = StateCovariance::Zero();
-  P0.diagonal().segment<3>(StateIndex::kP).setConstant(1e-6);
-  P0.diagonal().segment<3>(StateIndex::kR).setConstant(1e-6);
-  P0.diagonal().segment<3>(StateIndex::kV).setConstant(1e-4);
-  P0.diagonal().segment<3>(StateIndex::kBg).setConstant(2.5e-5);
-  P0.diagonal().segment<3>(StateIndex::kBa).setConstant(2.5e-3);
+  const StateCovariance P0 = testing::initialCovariance();
   ImuPropagator filter(n);
   const ImuSample s0 = scene.imu(0.0, n, dt, rng);
   filter.initialize(x0, P0, s0);
