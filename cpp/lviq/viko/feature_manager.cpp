@@ -125,9 +125,12 @@ void FeatureManager::addFeatureFactor(SlidingWindow& window, int64_t track, long
 }
 
 Vec3 FeatureManager::pointWorld(const SlidingWindow& window, const Feature& f) const {
-  const Pose T_w_c = readPose(window.frameById(f.anchor).pose.data()) * leftExtrinsic();
+  return pointWorld(readPose(window.frameById(f.anchor).pose.data()) * leftExtrinsic(), f);
+}
+
+Vec3 FeatureManager::pointWorld(const Pose& T_w_anchor_cl, const Feature& f) {
   const double lambda = f.inverse_depth != nullptr ? *f.inverse_depth : f.pending_inverse_depth;
-  return T_w_c * (bearing(f.anchor_left) / lambda);
+  return T_w_anchor_cl * (bearing(f.anchor_left) / lambda);
 }
 
 std::optional<Vec3> FeatureManager::pointWorld(const SlidingWindow& window, int64_t track) const {
@@ -187,7 +190,7 @@ int FeatureManager::removeOutliers(SlidingWindow& window) {
   std::vector<int64_t> outliers;
   for (const auto& [id, f] : features_) {
     if (f.inverse_depth == nullptr) continue;  // pending: not solved
-    const Vec3 p_w = camerasOf(f.anchor).T_w_cl * (bearing(f.anchor_left) / *f.inverse_depth);  // pointWorld
+    const Vec3 p_w = pointWorld(camerasOf(f.anchor).T_w_cl, f);
     double worst = *f.inverse_depth > 0.0 ? 0.0 : INFINITY;  // behind the anchor camera
     for (const auto& [frame, obs] : f.observations) {
       const FrameCameras& c = camerasOf(frame);

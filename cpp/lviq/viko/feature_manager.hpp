@@ -122,6 +122,8 @@ class FeatureManager {
   bool enterIfObservedEnough(SlidingWindow& window, Feature& f);
   /// The feature's point in the world (from its λ, or its pending depth).
   Vec3 pointWorld(const SlidingWindow& window, const Feature& f) const;
+  // The same with the anchor frame's left camera pose T_w_cl given.
+  static Vec3 pointWorld(const Pose& T_w_anchor_cl, const Feature& f);
   /// Adds the reprojection factor of observation `frame` of `f`.
   void addObservationFactor(SlidingWindow& window, Feature& f, long frame);
   /// Re-anchors features whose λ the window removed, from their world points.
