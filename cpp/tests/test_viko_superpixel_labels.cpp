@@ -93,7 +93,7 @@ TEST(VikoSuperpixelLabels, TheWindowGivenTheLabelsGivesTheSameResultAsSeedsOnThe
     frame.mean_intensity = cv::mean(image)[0];
     frame.superpixel_labels = grouper.segment(image);
     const VikoResult a = on_image.processTracks(t, frame.tracks, filter.state(), filter.covariance(), image);
-    const VikoResult b = on_labels.processTracked(frame, cv::Mat(), filter.state(), filter.covariance());
+    const VikoResult b = on_labels.processTracked(frame, filter.state(), filter.covariance());
     ASSERT_EQ(a.updated, b.updated) << a.failure << " / " << b.failure;
     EXPECT_EQ(a.health.depth_factors, b.health.depth_factors);
     EXPECT_EQ(a.health.ndt_cells, b.health.ndt_cells);

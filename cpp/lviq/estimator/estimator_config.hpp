@@ -64,9 +64,9 @@ struct EstimatorConfig {
   /// and viko_foot_factors.
   VikoConfig viko;
   /// Foot factors (eq. 12) inside the VIKO window. Off by default: on the simulator's corridor
-  /// they still make `full` worse (docs/viko.md "The foot factor"); the legs then enter through the filter (LIKO's leg
-  /// residual at each scan, or in mode viko a leg update every legs_update_period, as in mode
-  /// legs) and reach the window through its prior.
+  /// they still make `full` worse (docs/viko.md "The foot factor"); the legs then enter through
+  /// the filter (LIKO's leg residual at each scan, or in mode viko a leg update every
+  /// legs_update_period, as in mode legs) and reach the window through its prior.
   bool viko_foot_factors = false;
   double legs_update_period = 0.02;     ///< [s] of joint data between leg updates (modes legs, viko)
   double max_latency = 0.2;             ///< [s] a measurement is processed once the newest

@@ -25,8 +25,8 @@ void Estimator::handleStereo(const QueuedFrame& frame) {
   std::optional<ImuOnlyPrior> imu_only;
   if (carried && viko_->numFrames() > 0) imu_only = ImuOnlyPrior{imu_only_.state(), imu_only_.covariance()};
   // The frame's superpixel labels came with its tracks: the image is not needed here.
-  const VikoResult r = viko_->processTracked(tracked, cv::Mat(), propagator_.state(), propagator_.covariance(),
-                                             imu_only ? &*imu_only : nullptr);
+  const VikoResult r =
+      viko_->processTracked(tracked, propagator_.state(), propagator_.covariance(), imu_only ? &*imu_only : nullptr);
   if (r.updated) {
     propagator_.setStateKeepingHistory(r.state, r.covariance);
     ++counters_.viko_updates;

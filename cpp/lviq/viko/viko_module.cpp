@@ -169,9 +169,9 @@ TrackedFrame VikoModule::track(double t, const cv::Mat& left, const cv::Mat& rig
   return f;
 }
 
-VikoResult VikoModule::processTracked(const TrackedFrame& frame, const cv::Mat& left, const State& prior,
-                                      const StateCovariance& P_prior, const ImuOnlyPrior* imu_only) {
-  VikoResult r = process(frame.t, frame.tracks, prior, P_prior, left, frame.superpixel_labels, imu_only);
+VikoResult VikoModule::processTracked(const TrackedFrame& frame, const State& prior, const StateCovariance& P_prior,
+                                      const ImuOnlyPrior* imu_only) {
+  VikoResult r = process(frame.t, frame.tracks, prior, P_prior, cv::Mat(), frame.superpixel_labels, imu_only);
   dropImuBefore(frame.t);
   r.health.front_end_ms = frame.front_end_ms;
   r.health.superpixels_ms = frame.superpixels_ms;
@@ -186,8 +186,7 @@ VikoResult VikoModule::processTracked(const TrackedFrame& frame, const cv::Mat& 
 
 VikoResult VikoModule::processFrame(double t, const cv::Mat& left, const cv::Mat& right, const State& prior,
                                     const StateCovariance& P_prior, const ImuOnlyPrior* imu_only) {
-  return processTracked(track(t, left, right, prior.T_imu_cam0.inverse() * prior.T_imu_cam1), left, prior, P_prior,
-                        imu_only);
+  return processTracked(track(t, left, right, prior.T_imu_cam0.inverse() * prior.T_imu_cam1), prior, P_prior, imu_only);
 }
 
 VikoResult VikoModule::processTracks(double t, const StereoFrameTracks& tracks, const State& prior,

@@ -176,10 +176,9 @@ class VikoModule {
   /// processFrame in two steps. track() touches only the feature tracker (created on the first
   /// call with the rig's T_left_right) and, with depth consistency, its own SEEDS (the frame's
   /// superpixel labels): it may run on another thread, one call at a time and in frame order,
-  /// while processTracked() handles an earlier frame. `left` is the frame's left image, for
-  /// SEEDS only when `frame` has no labels.
+  /// while processTracked() handles an earlier frame (with the labels track() computed).
   TrackedFrame track(double t, const cv::Mat& left, const cv::Mat& right, const Pose& T_left_right);
-  VikoResult processTracked(const TrackedFrame& frame, const cv::Mat& left, const State& prior,
+  VikoResult processTracked(const TrackedFrame& frame, const State& prior,
                             const StateCovariance& P_prior, const ImuOnlyPrior* imu_only = nullptr);
   /// The back end alone on given tracks (tests, replays). `image` (optional, CV_8UC1) is used
   /// for the SEEDS superpixels of depth consistency; without it the superpixels are a regular
