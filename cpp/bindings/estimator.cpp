@@ -103,6 +103,8 @@ void bindConfig(py::module_& m) {
   field<double>(cls, "max_latency", D([](Config& c) -> double& { return c.max_latency; }), "buffering of out-of-order data [s]");
   field<int>(cls, "viko_window_size", N([](Config& c) -> int& { return c.viko.window_size; }), "frames in the sliding window");
   field<int>(cls, "viko_max_iterations", N([](Config& c) -> int& { return c.viko.max_iterations; }), "solver iterations per frame");
+  field<int>(cls, "viko_polish_iterations", N([](Config& c) -> int& { return c.viko.polish_iterations; }),
+             "solver iterations after the outlier gate (0: none)");
   field<double>(cls, "viko_function_tolerance", D([](Config& c) -> double& { return c.viko.function_tolerance; }),
                 "a solve stops when an iteration lowers the cost by less than this fraction");
   field<int>(cls, "viko_min_feature_observations", N([](Config& c) -> int& { return c.viko.min_feature_observations; }),

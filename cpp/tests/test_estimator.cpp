@@ -115,6 +115,14 @@ TEST(Estimator, VikoFunctionToleranceOutsideZeroOneIsRefused) {
   EXPECT_NO_THROW(Estimator{c});
 }
 
+TEST(Estimator, NegativeVikoPolishIterationsAreRefused) {
+  EstimatorConfig c = worldConfig(EstimatorMode::kLio);
+  c.viko.polish_iterations = -1;
+  EXPECT_THROW(Estimator{c}, std::invalid_argument);
+  c.viko.polish_iterations = 0;
+  EXPECT_NO_THROW(Estimator{c});
+}
+
 TEST(Estimator, ModesWithoutTheirModuleAreRefusedOrReported) {
   EstimatorConfig c = worldConfig(EstimatorMode::kVio);
   try {

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <random>
 
 #include "lviq/imu/imu_propagator.hpp"
@@ -200,6 +201,69 @@ TEST(VikoModule, TheSameInputGivesTheSameResult) {
   EXPECT_EQ(a.last.R, b.last.R);
   EXPECT_EQ(a.last.v, b.last.v);
   EXPECT_EQ(a.updates, b.updates);
+}
+
+// The outlier gate (max_reprojection_error) after the solve: one observation moved 25 px off its
+// track is removed with its feature, and the solve is polished polish_iterations more times.
+struct GateRun {
+  VikoHealth gated;          ///< health of the frame with the bad observation
+  bool feature_kept = true;  ///< the bad feature still in the window after that frame
+};
+
+GateRun runWithOneBadObservation(int polish_iterations) {
+  VikoConfig config;
+  config.polish_iterations = polish_iterations;
+  StereoScene scene;
+  const ImuNoise noise = sceneNoise();
+  std::mt19937 rng(21);
+  VikoModule viko(config, scene.cam, scene.cam, noise);
+  ImuPropagator filter(noise);
+  const double dt = 1.0 / 200.0;
+  State x0 = scene.trueState(0.0);
+  x0.ba.setZero();
+  x0.bg.setZero();
+  filter.initialize(x0, initialCovariance(), scene.imu(0.0, noise, dt, rng));
+  viko.addImu(scene.imu(0.0, noise, dt, rng));
+  std::vector<int> lengths;
+  GateRun out;
+  const int bad_frame = 8;
+  int64_t bad_id = -1;
+  for (int k = 1; k <= 20 * (bad_frame + 1); ++k) {
+    const double t = k * dt;
+    const ImuSample s = scene.imu(t, noise, dt, rng);
+    filter.propagate(s);
+    viko.addImu(s);
+    if (k % 20 != 0) continue;
+    StereoFrameTracks tracks = scene.tracks(t, rng, &lengths);
+    if (k / 20 == bad_frame) {
+      // The longest track's left observation, moved along x.
+      const auto longest = std::max_element(tracks.track_lengths.begin(), tracks.track_lengths.end());
+      const size_t i = static_cast<size_t>(longest - tracks.track_lengths.begin());
+      bad_id = tracks.ids[i];
+      tracks.left_pixels[i].x() += 25.0;
+      tracks.left_normalized[i] = scene.cam.undistort(tracks.left_pixels[i]);
+    }
+    const VikoResult r = viko.processTracks(t, tracks, filter.state(), filter.covariance(), cv::Mat());
+    if (r.updated) filter.setState(r.state, r.covariance);
+    if (k / 20 == bad_frame) {
+      out.gated = r.health;
+      out.feature_kept = viko.featurePoint(bad_id).has_value();
+    }
+  }
+  return out;
+}
+
+TEST(VikoModule, TheOutlierGateRemovesABadObservationAndPolishes) {
+  const GateRun none = runWithOneBadObservation(0), two = runWithOneBadObservation(2);
+  for (const GateRun* run : {&none, &two}) {
+    EXPECT_GE(run->gated.outliers_removed, 1);
+    EXPECT_FALSE(run->feature_kept);
+  }
+  // The same first solve, then the polish's iterations on top (at least one: the removed
+  // observation moved the optimum).
+  EXPECT_DOUBLE_EQ(none.gated.initial_cost, two.gated.initial_cost);
+  EXPECT_GT(two.gated.solve_iterations, none.gated.solve_iterations);
+  EXPECT_LE(two.gated.solve_iterations, none.gated.solve_iterations + 2 + 1);  // Ceres counts iteration 0
 }
 
 TEST(VikoModule, TooFewFeaturesIsNotAnUpdate) {

@@ -317,9 +317,9 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
   h.initial_cost = summary.initial_cost;
   account(summary);
   h.outliers_removed = features_->removeOutliers(*window_);
-  if (h.outliers_removed > 0 && summary.IsSolutionUsable()) {
+  if (h.outliers_removed > 0 && config_.polish_iterations > 0 && summary.IsSolutionUsable()) {
     // Polishing after dropping outliers: the solution has only moved by what they pulled.
-    summary = window_->solve(std::max(2, config_.max_iterations / 3));
+    summary = window_->solve(config_.polish_iterations);
     account(summary);
   }
   h.final_cost = summary.final_cost;

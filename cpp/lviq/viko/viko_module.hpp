@@ -68,6 +68,10 @@ struct VikoConfig {
   double huber_px = 1.5;                ///< px, Huber threshold of eq. 6's ρ
   double max_reprojection_error = 3.0;  ///< px, outlier gate after a solve
   int max_iterations = 6;               ///< per solve (a second, shorter one polishes after outliers)
+  /// Iterations of the solve after the outlier gate removed observations (0: none, the next
+  /// frame's solve absorbs the change, as VINS-Fusion does). One step gives the ATE of two on
+  /// every built-in scenario; none costs the corridor 6 % (docs/viko.md "The polish").
+  int polish_iterations = 1;
   /// A solve stops once an iteration lowers the cost by less than this fraction. Ceres' default
   /// (1e-6) ran every solve to the iteration cap although nearly all of the cost's decrease is
   /// in the first steps; 1e-3 stops there (4 instead of 10 iterations per frame on campus_trot)

@@ -16,7 +16,7 @@ from typing import Dict, List, Literal, Optional, get_args
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, PositiveInt
+from pydantic import BaseModel, ConfigDict, Field, NonNegativeInt, PositiveFloat, PositiveInt
 
 from lviq.datasets.presets import Camera, Extrinsics
 
@@ -95,6 +95,8 @@ class LegsSection(_Section):
 class VikoSection(_Section):
     window_size: Optional[int] = Field(None, ge=3, description="frames in the sliding window")
     max_iterations: Optional[PositiveInt] = Field(None, description="solver iterations per frame")
+    polish_iterations: Optional[NonNegativeInt] = Field(
+        None, description="solver iterations after the outlier gate removed observations (0: none)")
     function_tolerance: Optional[float] = Field(None, gt=0, lt=1,
                                                 description="a solve stops when an iteration lowers the cost by less than this fraction")
     max_features: Optional[PositiveInt] = Field(None, description="features tracked per frame")
@@ -188,6 +190,7 @@ CORE_FIELDS = {
     ("legs", "update_period"): "legs_update_period",
     ("viko", "window_size"): "viko_window_size",
     ("viko", "max_iterations"): "viko_max_iterations",
+    ("viko", "polish_iterations"): "viko_polish_iterations",
     ("viko", "function_tolerance"): "viko_function_tolerance",
     ("viko", "max_features"): "viko_max_features",
     ("viko", "min_features"): "viko_min_features",
