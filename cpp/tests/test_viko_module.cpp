@@ -1,7 +1,7 @@
 // The VIKO module's back end on a synthetic stereo scene (tracks injected with processTracks):
 // VIO accuracy against ground truth and against IMU-only propagation, re-anchored features,
-// depth consistency pulling noisy feature depths onto the LiDAR planes, and the refusals
-// (too few features, a prior the images contradict).
+// depth consistency pulling noisy feature depths onto the LiDAR planes, the outlier gate and its
+// polish, and the refusals (too few features, a prior the images contradict).
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
@@ -204,7 +204,7 @@ TEST(VikoModule, TheSameInputGivesTheSameResult) {
 }
 
 // The outlier gate (max_reprojection_error) after the solve: one observation moved 25 px off its
-// track is removed with its feature, and the solve is polished polish_iterations more times.
+// track is removed with its feature, and the window is solved polish_iterations more iterations.
 struct GateRun {
   VikoHealth gated;          ///< health of the frame with the bad observation
   bool feature_kept = true;  ///< the bad feature still in the window after that frame
