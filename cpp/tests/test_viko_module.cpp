@@ -6,6 +6,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <functional>
 #include <random>
 
 #include "lviq/imu/imu_propagator.hpp"
@@ -31,13 +32,20 @@ struct SceneRun {
   std::vector<std::string> failures;
 };
 
+// A test's view into runScene's frames (1, 2, ...): edit a frame's tracks before VIKO sees
+// them, read the result and the module after.
+struct FrameHooks {
+  std::function<void(int frame, const StereoScene& scene, StereoFrameTracks& tracks)> before;
+  std::function<void(int frame, const VikoResult& result, const VikoModule& viko)> after;
+};
+
 // The estimator's role in the alternation: propagate the filter with the IMU, hand its state
 // to VIKO at every frame, adopt VIKO's result when it updated.
 // With fix_sigma > 0 the filter also takes a position fix (truth plus noise, like a LIKO update)
 // halfway between frames, and VIKO gets the IMU-only propagation of its last result as the
 // estimator gives it (ImuOnlyPrior).
 SceneRun runScene(VikoConfig config, double duration, bool use_viko, bool with_lidar, double pixel_noise = 0.3,
-                  double fix_sigma = 0.0) {
+                  double fix_sigma = 0.0, const FrameHooks& hooks = {}) {
   StereoScene scene;
   scene.pixel_noise = pixel_noise;
   const ImuNoise noise = sceneNoise();
@@ -75,10 +83,12 @@ SceneRun runScene(VikoConfig config, double duration, bool use_viko, bool with_l
     if (use_viko) {
       StereoFrameTracks tracks = scene.tracks(t, rng, &lengths);
       tracks.is_keyframe = (k / 20) % 2 == 0;
+      if (hooks.before) hooks.before(k / 20, scene, tracks);
       if (with_lidar) viko.addLidarPointsWorld(t, scene.lidarPoints(4000, rng));
       const ImuOnlyPrior carried{imu_only.state(), imu_only.covariance()};
       const VikoResult r = viko.processTracks(t, tracks, filter.state(), filter.covariance(), cv::Mat(),
                                               fix_sigma > 0.0 && viko.numFrames() > 0 ? &carried : nullptr);
+      if (hooks.after) hooks.after(k / 20, r, viko);
       if (r.in_window) imu_only.setState(r.state, r.covariance);
       if (r.updated) {
         const State truth = scene.trueState(t);
@@ -213,43 +223,25 @@ struct GateRun {
 GateRun runWithOneBadObservation(int polish_iterations) {
   VikoConfig config;
   config.polish_iterations = polish_iterations;
-  StereoScene scene;
-  const ImuNoise noise = sceneNoise();
-  std::mt19937 rng(21);
-  VikoModule viko(config, scene.cam, scene.cam, noise);
-  ImuPropagator filter(noise);
-  const double dt = 1.0 / 200.0;
-  State x0 = scene.trueState(0.0);
-  x0.ba.setZero();
-  x0.bg.setZero();
-  filter.initialize(x0, initialCovariance(), scene.imu(0.0, noise, dt, rng));
-  viko.addImu(scene.imu(0.0, noise, dt, rng));
-  std::vector<int> lengths;
-  GateRun out;
   const int bad_frame = 8;
   int64_t bad_id = -1;
-  for (int k = 1; k <= 20 * (bad_frame + 1); ++k) {
-    const double t = k * dt;
-    const ImuSample s = scene.imu(t, noise, dt, rng);
-    filter.propagate(s);
-    viko.addImu(s);
-    if (k % 20 != 0) continue;
-    StereoFrameTracks tracks = scene.tracks(t, rng, &lengths);
-    if (k / 20 == bad_frame) {
-      // The longest track's left observation, moved along x.
-      const auto longest = std::max_element(tracks.track_lengths.begin(), tracks.track_lengths.end());
-      const size_t i = static_cast<size_t>(longest - tracks.track_lengths.begin());
-      bad_id = tracks.ids[i];
-      tracks.left_pixels[i].x() += 25.0;
-      tracks.left_normalized[i] = scene.cam.undistort(tracks.left_pixels[i]);
-    }
-    const VikoResult r = viko.processTracks(t, tracks, filter.state(), filter.covariance(), cv::Mat());
-    if (r.updated) filter.setState(r.state, r.covariance);
-    if (k / 20 == bad_frame) {
-      out.gated = r.health;
-      out.feature_kept = viko.featurePoint(bad_id).has_value();
-    }
-  }
+  GateRun out;
+  FrameHooks hooks;
+  hooks.before = [&](int frame, const StereoScene& scene, StereoFrameTracks& tracks) {
+    if (frame != bad_frame) return;
+    // The longest track's left observation, moved along x.
+    const auto longest = std::max_element(tracks.track_lengths.begin(), tracks.track_lengths.end());
+    const size_t i = static_cast<size_t>(longest - tracks.track_lengths.begin());
+    bad_id = tracks.ids[i];
+    tracks.left_pixels[i].x() += 25.0;
+    tracks.left_normalized[i] = scene.cam.undistort(tracks.left_pixels[i]);
+  };
+  hooks.after = [&](int frame, const VikoResult& r, const VikoModule& viko) {
+    if (frame != bad_frame) return;
+    out.gated = r.health;
+    out.feature_kept = viko.featurePoint(bad_id).has_value();
+  };
+  runScene(config, 0.1 * bad_frame, true, false, 0.3, 0.0, hooks);
   return out;
 }
 
