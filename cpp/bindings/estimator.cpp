@@ -111,6 +111,7 @@ void bindConfig(py::module_& m) {
              "window frames that must have seen a feature before it enters the solve");
   field<double>(cls, "viko_w_co", D([](Config& c) -> double& { return c.viko.w_co; }), "depth-consistency weight (eq. 6)");
   field<bool>(cls, "viko_estimate_extrinsics", B([](Config& c) -> bool& { return c.viko.estimate_extrinsics; }), "estimate T_imu_cam0/1 in the window");
+  field<bool>(cls, "viko_estimate_stereo_extrinsic", B([](Config& c) -> bool& { return c.viko.estimate_stereo_extrinsic; }), "with viko_estimate_extrinsics: the right camera's pose in the left's estimated too (false: the rig moves as one)");
   field<double>(cls, "viko_pixel_sigma", D([](Config& c) -> double& { return c.viko.pixel_sigma; }), "px");
   field<double>(cls, "viko_huber_px", D([](Config& c) -> double& { return c.viko.huber_px; }), "px, Huber threshold");
   field<int>(cls, "viko_min_features", N([](Config& c) -> int& { return c.viko.min_features; }), "fewer tracked features: frame not used");

@@ -68,6 +68,7 @@ void bindVikoModule(py::module_& m) {
       .def_readwrite("use_depth_consistency", &VikoConfig::use_depth_consistency)
       .def_readwrite("w_co", &VikoConfig::w_co)
       .def_readwrite("estimate_extrinsics", &VikoConfig::estimate_extrinsics)
+      .def_readwrite("estimate_stereo_extrinsic", &VikoConfig::estimate_stereo_extrinsic)
       .def_readwrite("pixel_sigma", &VikoConfig::pixel_sigma)
       .def_readwrite("huber_px", &VikoConfig::huber_px)
       .def_readwrite("max_reprojection_error", &VikoConfig::max_reprojection_error)

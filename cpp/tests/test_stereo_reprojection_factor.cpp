@@ -122,6 +122,79 @@ TEST(AnchorStereoFactor, JacobiansMatchNumericDifferentiation) {
   }
 }
 
+// The rig's right camera T_b_cl·T_cl_cr as a pose block.
+Block rigRight(const Block& ext_l, const Pose& T_cl_cr) {
+  const PoseBlock l(ext_l.data());
+  return poseBlock(l.R * T_cl_cr.t + l.p, l.R * T_cl_cr.R);
+}
+
+Pose stereoCalibration(const Scene& s) {
+  const Eigen::Isometry3d T = s.T_bl.inverse() * s.T_br;
+  return Pose(T.linear(), T.translation());
+}
+
+// Held rigid, the pair gives the residuals of the free factors with T_b_cr = T_b_cl·T_cl_cr,
+// also away from the truth, and the Jacobians w.r.t. the left extrinsic carry the right
+// camera's through the rig.
+TEST(RigidStereoReprojectionFactor, IsTheStereoFactorWithTheRigsRightCameraAndMatchesNumericJacobians) {
+  std::mt19937 rng(17);
+  const PoseManifold m;
+  for (int trial = 0; trial < 5; ++trial) {
+    Scene s = makeScene(rng);
+    const Pose T_cl_cr = stereoCalibration(s);
+    const RigidStereoReprojectionFactor f(s.anchor, s.left_j, s.right_j, kInfo, kInfo, T_cl_cr);
+    EXPECT_LT(testing::evaluateResidual(f, {s.pose_i, s.pose_j, s.ext_l, s.inverse_depth}).norm(), 1e-9);
+    perturb(rng, {&s.pose_i, &s.pose_j, &s.ext_l}, s.inverse_depth);
+    const StereoReprojectionFactor free(s.anchor, s.left_j, s.right_j, kInfo, kInfo);
+    const Eigen::VectorXd r = testing::evaluateResidual(f, {s.pose_i, s.pose_j, s.ext_l, s.inverse_depth});
+    EXPECT_GT(r.norm(), 1.0);
+    EXPECT_LT((r - testing::evaluateResidual(
+                       free, {s.pose_i, s.pose_j, s.ext_l, rigRight(s.ext_l, T_cl_cr), s.inverse_depth}))
+                  .norm(),
+              1e-9);
+    testing::expectJacobiansMatchNumeric(f, {s.pose_i, s.pose_j, s.ext_l, s.inverse_depth}, {&m, &m, &m, nullptr});
+  }
+}
+
+TEST(RigidAnchorStereoFactor, IsTheAnchorFactorWithTheRigsRightCameraAndMatchesNumericJacobians) {
+  std::mt19937 rng(18);
+  for (int trial = 0; trial < 5; ++trial) {
+    Scene s = makeScene(rng);
+    const Pose T_cl_cr = stereoCalibration(s);
+    const RigidAnchorStereoFactor f(s.anchor, s.right_i, kInfo, T_cl_cr);
+    EXPECT_LT(testing::evaluateResidual(f, {s.inverse_depth}).norm(), 1e-9);
+    s.inverse_depth[0] *= 1.1;
+    const AnchorStereoFactor free(s.anchor, s.right_i, kInfo);
+    const Eigen::VectorXd r = testing::evaluateResidual(f, {s.inverse_depth});
+    EXPECT_GT(r.norm(), 0.1);
+    EXPECT_LT((r - testing::evaluateResidual(free, {s.ext_l, rigRight(s.ext_l, T_cl_cr), s.inverse_depth})).norm(),
+              1e-9);
+    testing::expectJacobiansMatchNumeric(f, {s.inverse_depth}, {nullptr});
+  }
+}
+
+TEST(RigidRightExtrinsicJacobian, MatchesNumericDifferentiationOfTheRig) {
+  std::mt19937 rng(19);
+  const PoseManifold m;
+  const Scene s = makeScene(rng);
+  const Pose T_cl_cr = stereoCalibration(s);
+  const Mat6 J = rigidRightExtrinsicJacobian(s.T_bl.linear(), T_cl_cr);
+  const Block right = rigRight(s.ext_l, T_cl_cr);
+  const double h = 1e-6;
+  for (int c = 0; c < 6; ++c) {
+    Vec6 d = Vec6::Zero();
+    Block plus(7), minus(7);
+    d[c] = h;
+    m.Plus(s.ext_l.data(), d.data(), plus.data());
+    d[c] = -h;
+    m.Plus(s.ext_l.data(), d.data(), minus.data());
+    Vec6 up, down;
+    m.Minus(rigRight(plus, T_cl_cr).data(), right.data(), up.data());
+    m.Minus(rigRight(minus, T_cl_cr).data(), right.data(), down.data());
+    EXPECT_LT(((up - down) / (2 * h) - J.col(c)).norm(), 1e-7) << "column " << c;
+  }
+}
+
 // Behind the camera the factor contributes nothing (zero residual and Jacobians) rather than
 // failing the evaluation, which would make the solver reject every step near that state.
 TEST(StereoReprojectionFactor, PointBehindTheCameraContributesNothing) {

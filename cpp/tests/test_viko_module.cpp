@@ -1,7 +1,8 @@
 // The VIKO module's back end on a synthetic stereo scene (tracks injected with processTracks):
 // VIO accuracy against ground truth and against IMU-only propagation, re-anchored features,
 // depth consistency pulling noisy feature depths onto the LiDAR planes, the outlier gate and its
-// polish, and the refusals (too few features, a prior the images contradict).
+// polish, the stereo pair held rigid, and the refusals (too few features, a prior the images
+// contradict).
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
@@ -11,6 +12,7 @@
 
 #include "lviq/imu/imu_propagator.hpp"
 #include "lviq/viko/viko_module.hpp"
+#include "lviq/viko/window_covariance.hpp"
 #include "test_viko_module_scene.hpp"
 
 namespace lviq {
@@ -45,7 +47,8 @@ struct FrameHooks {
 // halfway between frames, and VIKO gets the IMU-only propagation of its last result as the
 // estimator gives it (ImuOnlyPrior).
 SceneRun runScene(VikoConfig config, double duration, bool use_viko, bool with_lidar, double pixel_noise = 0.3,
-                  double fix_sigma = 0.0, const FrameHooks& hooks = {}) {
+                  double fix_sigma = 0.0, const FrameHooks& hooks = {},
+                  const StateCovariance& P0 = initialCovariance()) {
   StereoScene scene;
   scene.pixel_noise = pixel_noise;
   const ImuNoise noise = sceneNoise();
@@ -56,9 +59,9 @@ SceneRun runScene(VikoConfig config, double duration, bool use_viko, bool with_l
   State x0 = scene.trueState(0.0);
   x0.ba.setZero();
   x0.bg.setZero();
-  filter.initialize(x0, initialCovariance(), scene.imu(0.0, noise, dt, rng));
+  filter.initialize(x0, P0, scene.imu(0.0, noise, dt, rng));
   ImuPropagator imu_only(noise, {0.1, false});
-  imu_only.initialize(x0, initialCovariance(), scene.imu(0.0, noise, dt, rng));
+  imu_only.initialize(x0, P0, scene.imu(0.0, noise, dt, rng));
   viko.addImu(scene.imu(0.0, noise, dt, rng));
   std::mt19937 fix_rng(5);  // its own: the images and the IMU are the same with and without fixes
   std::normal_distribution<double> fix_noise(0.0, fix_sigma);
@@ -256,6 +259,61 @@ TEST(VikoModule, TheOutlierGateRemovesABadObservationAndPolishes) {
   EXPECT_DOUBLE_EQ(none.gated.initial_cost, two.gated.initial_cost);
   EXPECT_GT(two.gated.solve_iterations, none.gated.solve_iterations);
   EXPECT_LE(two.gated.solve_iterations, none.gated.solve_iterations + 2 + 1);  // Ceres counts iteration 0
+}
+
+// Camera extrinsics estimated from a prior of 5 mrad and 1 cm. With the stereo pair held rigid
+// (estimate_stereo_extrinsic off) the window moves the rig as one: the right camera stays at
+// T_b_cl·T_cl_cr of the calibration while the left moves, and the covariance handed back gives
+// cam1 as cam0 through the rig. Estimated apart (the default) the pair's relative pose moves.
+struct RigRun {
+  SceneRun run;
+  double max_covariance_gap = 0;  ///< |cov(cam0, cam1) − [C J^T; J C J^T]| / |C|, over updates
+};
+
+RigRun runWithCameraExtrinsics(bool estimate_stereo_extrinsic) {
+  StateCovariance P0 = initialCovariance();
+  for (int b : {StateIndex::kRCam0, StateIndex::kRCam1}) P0.diagonal().segment<3>(b).setConstant(0.005 * 0.005);
+  for (int b : {StateIndex::kTCam0, StateIndex::kTCam1}) P0.diagonal().segment<3>(b).setConstant(0.01 * 0.01);
+  VikoConfig config;
+  config.estimate_stereo_extrinsic = estimate_stereo_extrinsic;
+  const StereoScene scene;
+  const Pose T_cl_cr = scene.T_b_cl.inverse() * scene.T_b_cr;
+  RigRun out;
+  FrameHooks hooks;
+  hooks.after = [&](int, const VikoResult& r, const VikoModule&) {
+    if (!r.updated) return;
+    const std::vector<int> idx = windowStateIndices(2);
+    const std::vector<int> cam0(idx.end() - 12, idx.end() - 6), cam1(idx.end() - 6, idx.end());
+    const Eigen::MatrixXd C = selectBlock(r.covariance, cam0, cam0);
+    const Mat6 J = rigidRightExtrinsicJacobian(r.state.T_imu_cam0.R, T_cl_cr);
+    const double gap = std::max((selectBlock(r.covariance, cam0, cam1) - C * J.transpose()).norm(),
+                                (selectBlock(r.covariance, cam1, cam1) - J * C * J.transpose()).norm());
+    out.max_covariance_gap = std::max(out.max_covariance_gap, gap / C.norm());
+  };
+  out.run = runScene(config, 3.0, true, false, 0.3, 0.0, hooks, P0);
+  return out;
+}
+
+TEST(VikoModule, ARigidStereoPairMovesAsOne) {
+  const StereoScene scene;
+  const Pose calibration = scene.T_b_cl.inverse() * scene.T_b_cr;
+  const RigRun rigid = runWithCameraExtrinsics(false), apart = runWithCameraExtrinsics(true);
+  auto pairError = [&](const State& x) {
+    const Pose T = x.T_imu_cam0.inverse() * x.T_imu_cam1;
+    return (T.t - calibration.t).norm() + so3::Log(calibration.R.transpose() * T.R).norm();
+  };
+  const State& x = rigid.run.last;
+  const double moved = (x.T_imu_cam0.t - scene.T_b_cl.t).norm() + so3::Log(scene.T_b_cl.R.transpose() * x.T_imu_cam0.R).norm();
+  std::cout << "rigid: cam0 moved " << moved << ", pair error " << pairError(x) << ", covariance gap "
+            << rigid.max_covariance_gap << "; apart: pair error " << pairError(apart.run.last) << "\n";
+  for (const RigRun* r : {&rigid, &apart}) {
+    EXPECT_GE(r->run.updates, r->run.frames - 2);
+    EXPECT_LT(r->run.max_p, 0.01);
+  }
+  EXPECT_GT(moved, 1e-5);
+  EXPECT_LT(pairError(x), 1e-9);
+  EXPECT_LT(rigid.max_covariance_gap, 1e-9);
+  EXPECT_GT(pairError(apart.run.last), 1e-5);
 }
 
 TEST(VikoModule, TooFewFeaturesIsNotAnUpdate) {

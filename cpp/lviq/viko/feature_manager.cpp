@@ -30,7 +30,9 @@ FeatureManager::FeatureManager(const FeatureManagerConfig& config, double* T_b_c
     : config_(config), T_b_cl_(T_b_cl), T_b_cr_(T_b_cr) {}
 
 Pose FeatureManager::leftExtrinsic() const { return readPose(T_b_cl_); }
-Pose FeatureManager::rightExtrinsic() const { return readPose(T_b_cr_); }
+Pose FeatureManager::rightExtrinsic() const {
+  return config_.rigid_stereo ? leftExtrinsic() * *config_.rigid_stereo : readPose(T_b_cr_);
+}
 
 FeatureFrameStats FeatureManager::addFrame(SlidingWindow& window, long frame, const StereoFrameTracks& tracks) {
   FeatureFrameStats stats;
@@ -99,13 +101,22 @@ void FeatureManager::addObservationFactor(SlidingWindow& window, Feature& f, lon
   auto loss = std::make_shared<ceres::HuberLoss>(o.huber_delta);
   double* pose_i = window.frameById(f.anchor).pose.data();
   WindowFactor w;
+  const std::optional<Pose>& rig = config_.rigid_stereo;
   if (frame == f.anchor) {
     if (!obs.right) return;  // the anchor's left ray is the parametrisation itself
-    w = {std::make_shared<AnchorStereoFactor>(f.anchor_left, *obs.right, info_r), loss,
-         {T_b_cl_, T_b_cr_, f.inverse_depth}};
+    if (rig) {
+      w = {std::make_shared<RigidAnchorStereoFactor>(f.anchor_left, *obs.right, info_r, *rig), loss, {f.inverse_depth}};
+    } else {
+      w = {std::make_shared<AnchorStereoFactor>(f.anchor_left, *obs.right, info_r), loss,
+           {T_b_cl_, T_b_cr_, f.inverse_depth}};
+    }
   } else {
     double* pose_j = window.frameById(frame).pose.data();
-    if (obs.right) {
+    if (obs.right && rig) {
+      w = {std::make_shared<RigidStereoReprojectionFactor>(f.anchor_left, obs.left, *obs.right, info_l, info_r, *rig),
+           loss,
+           {pose_i, pose_j, T_b_cl_, f.inverse_depth}};
+    } else if (obs.right) {
       w = {std::make_shared<StereoReprojectionFactor>(f.anchor_left, obs.left, *obs.right, info_l, info_r), loss,
            {pose_i, pose_j, T_b_cl_, T_b_cr_, f.inverse_depth}};
     } else {

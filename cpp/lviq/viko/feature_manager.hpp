@@ -42,6 +42,9 @@ struct FeatureManagerConfig {
   double max_reprojection_error = 3.0;  ///< px (left or right image): larger after a solve = outlier
   /// Window frames that must have observed a feature before it enters the window (1: at once).
   int min_observations = 1;
+  /// The stereo pair held rigid: the right camera is T_b_cl·T_cl_cr with this T_cl_cr, and the
+  /// Rigid* factors take the left extrinsic alone (T_b_cr is then not read). Unset: both blocks.
+  std::optional<Pose> rigid_stereo;
 };
 
 /// A factor added to the window, as the manager remembers it.
@@ -60,7 +63,7 @@ struct FeatureFrameStats {
 class FeatureManager {
  public:
   /// T_b_cl, T_b_cr: the window's extrinsic blocks (7: p, q xyzw), read for triangulation and
-  /// re-anchoring; they must outlive the manager.
+  /// re-anchoring; they must outlive the manager (T_b_cr is not read with `rigid_stereo`).
   FeatureManager(const FeatureManagerConfig& config, double* T_b_cl, double* T_b_cr);
 
   /// Records the tracks of window frame `frame` (just added to the window) and adds their

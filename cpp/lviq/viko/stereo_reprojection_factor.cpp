@@ -177,6 +177,76 @@ bool AnchorStereoFactor::Evaluate(double const* const* parameters, double* resid
   return true;
 }
 
+Mat6 rigidRightExtrinsicJacobian(const Mat3& R_b_cl, const Pose& T_cl_cr) {
+  // R_b_cl Exp(δθ) R_cl_cr = R_b_cr Exp(R_cl_crᵀ δθ); t_b_cl + δt + R_b_cl Exp(δθ) t_cl_cr moves by
+  // δt − R_b_cl [t_cl_cr]× δθ.
+  Mat6 J = Mat6::Zero();
+  J.topLeftCorner<3, 3>() = Mat3::Identity();
+  J.topRightCorner<3, 3>() = -R_b_cl * so3::hat(T_cl_cr.t);
+  J.bottomRightCorner<3, 3>() = T_cl_cr.R.transpose();
+  return J;
+}
+
+RigidStereoReprojectionFactor::RigidStereoReprojectionFactor(const Vec2& anchor, const Vec2& left, const Vec2& right,
+                                                             const Eigen::Matrix2d& sqrt_info_left,
+                                                             const Eigen::Matrix2d& sqrt_info_right,
+                                                             const Pose& T_cl_cr)
+    : anchor_(anchor.homogeneous()), left_(left), right_(right), sqrt_info_left_(sqrt_info_left),
+      sqrt_info_right_(sqrt_info_right), T_cl_cr_(T_cl_cr) {}
+
+bool RigidStereoReprojectionFactor::Evaluate(double const* const* parameters, double* residuals,
+                                             double** jacobians) const {
+  const PoseBlock Ti(parameters[0]), Tj(parameters[1]), ext_l(parameters[2]);
+  const double lambda = parameters[3][0];
+  // The right camera's block as the rig puts it; only its values are read from it.
+  double right[7];
+  storePose(ext_l.R * T_cl_cr_.t + ext_l.p, ext_l.R * T_cl_cr_.R, right);
+  const PoseBlock ext_r(right);
+  const bool with_jacobians = jacobians != nullptr;
+  const BodyPoint b = bodyPoint(anchor_, lambda, Ti, Tj, ext_l);
+  const CameraResidual L = cameraResidual(b, ext_l, left_, sqrt_info_left_, with_jacobians);
+  const CameraResidual R = cameraResidual(b, ext_r, right_, sqrt_info_right_, with_jacobians);
+  if (!L.in_front || !R.in_front) return zeroEvaluation(*this, residuals, jacobians);  // as StereoReprojectionFactor
+  Eigen::Map<Eigen::Vector4d> r(residuals);
+  r << L.r, R.r;
+  if (!with_jacobians) return true;
+  Eigen::Matrix<double, 4, 19> chain;
+  chain << L.d_chain, R.d_chain;
+  // The left extrinsic is the anchor camera, the left target and, through the rig, the right target.
+  chain.block<2, 6>(0, 12) += L.d_target_ext;
+  chain.block<2, 6>(2, 12) += R.d_target_ext * rigidRightExtrinsicJacobian(ext_l.R, T_cl_cr_);
+  auto lift = [&](int index, const Eigen::Matrix<double, 4, 6>& tangent, const Quat& q) {
+    if (jacobians[index] == nullptr) return;
+    Eigen::Map<Eigen::Matrix<double, 4, 7, Eigen::RowMajor>> J(jacobians[index]);
+    J = liftPoseJacobian<4>(tangent, q);
+  };
+  lift(0, chain.middleCols<6>(0), Ti.q);
+  lift(1, chain.middleCols<6>(6), Tj.q);
+  lift(2, chain.middleCols<6>(12), ext_l.q);
+  if (jacobians[3] != nullptr) {
+    Eigen::Map<Eigen::Vector4d> J(jacobians[3]);
+    J = chain.col(18);
+  }
+  return true;
+}
+
+RigidAnchorStereoFactor::RigidAnchorStereoFactor(const Vec2& anchor, const Vec2& right,
+                                                 const Eigen::Matrix2d& sqrt_info_right, const Pose& T_cl_cr)
+    : anchor_(anchor.homogeneous()), right_(right), sqrt_info_right_(sqrt_info_right), T_cl_cr_(T_cl_cr) {}
+
+bool RigidAnchorStereoFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const double lambda = parameters[0][0];
+  const Mat3 Rt = T_cl_cr_.R.transpose();
+  const Vec3 p_cr = Rt * (anchor_ / lambda - T_cl_cr_.t);
+  if (p_cr.z() < kMinDepth) return zeroEvaluation(*this, residuals, jacobians);
+  Eigen::Map<Eigen::Vector2d> r(residuals);
+  r = sqrt_info_right_ * projectionResidual(right_, p_cr);
+  if (jacobians == nullptr) return true;
+  const Mat23 G = sqrt_info_right_ * negativeProjectionJacobian(p_cr);
+  setBlock(jacobians, 0, 0, Eigen::Matrix<double, 2, 1>(G * (-Rt * anchor_ / (lambda * lambda))), 2);
+  return true;
+}
+
 ceres::ResidualBlockId addVisualObservation(ceres::Problem& problem, const Vec2& anchor,
                                             const StereoObservation& observation, bool in_anchor_frame,
                                             double* pose_i, double* pose_j, double* T_b_cl, double* T_b_cr,

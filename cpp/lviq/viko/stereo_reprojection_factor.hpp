@@ -7,10 +7,15 @@
 // z = 1 plane (observations are undistorted by the camera model before they get here).
 // Parameter blocks: body poses T_w_b (7: p, q xyzw), the extrinsics T_b_cl and T_b_cr of eq. 1
 // (7 each), all on PoseManifold; the inverse depth λ (1). Jacobians are analytic.
+// With the stereo pair held rigid (`VikoConfig::estimate_stereo_extrinsic` off) the right camera
+// is T_b_cr = T_b_cl·T_cl_cr with T_cl_cr the calibration's, and the Rigid* factors below take the
+// left extrinsic alone: one camera block fewer on every feature, which is what the window's Schur
+// elimination pays for per feature (docs/viko.md "The stereo pair held rigid").
 #include <ceres/ceres.h>
 
 #include <optional>
 
+#include "lviq/math/se3.hpp"
 #include "lviq/viko/pose_manifold.hpp"
 
 namespace lviq {
@@ -56,6 +61,41 @@ class AnchorStereoFactor final : public ceres::SizedCostFunction<2, 7, 7, 1> {
   Vec2 right_;
   Eigen::Matrix2d sqrt_info_right_;
 };
+
+/// StereoReprojectionFactor with T_b_cr = T_b_cl·T_cl_cr, T_cl_cr fixed: residual (r_cl, r_cr), 4.
+/// Blocks: pose_i, pose_j, T_b_cl, λ.
+class RigidStereoReprojectionFactor final : public ceres::SizedCostFunction<4, 7, 7, 7, 1> {
+ public:
+  RigidStereoReprojectionFactor(const Vec2& anchor, const Vec2& left, const Vec2& right,
+                                const Eigen::Matrix2d& sqrt_info_left, const Eigen::Matrix2d& sqrt_info_right,
+                                const Pose& T_cl_cr);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  Vec3 anchor_;
+  Vec2 left_, right_;
+  Eigen::Matrix2d sqrt_info_left_, sqrt_info_right_;
+  Pose T_cl_cr_;
+};
+
+/// AnchorStereoFactor with the pair rigid: the anchor's right observation depends on λ alone.
+/// Residual r_cr, 2. Block: λ.
+class RigidAnchorStereoFactor final : public ceres::SizedCostFunction<2, 1> {
+ public:
+  RigidAnchorStereoFactor(const Vec2& anchor, const Vec2& right, const Eigen::Matrix2d& sqrt_info_right,
+                          const Pose& T_cl_cr);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  Vec3 anchor_;
+  Vec2 right_;
+  Eigen::Matrix2d sqrt_info_right_;
+  Pose T_cl_cr_;
+};
+
+/// ∂(T_b_cr tangent)/∂(T_b_cl tangent) for T_b_cr = T_b_cl·T_cl_cr with T_cl_cr fixed, on the
+/// tangents (δt, δθ) of PoseManifold: [[I, −R_b_cl [t_cl_cr]×], [0, R_cl_crᵀ]].
+Mat6 rigidRightExtrinsicJacobian(const Mat3& R_b_cl, const Pose& T_cl_cr);
 
 struct VisualFactorOptions {
   double pixel_sigma = 1.5;  ///< px, observation noise

@@ -241,9 +241,11 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
     const double var = std::min(P_prior.diagonal().segment<6>(StateIndex::kRCam0).minCoeff(),
                                 P_prior.diagonal().segment<6>(StateIndex::kRCam1).minCoeff());
     extrinsics_free_ = config_.estimate_extrinsics && var > config_.min_extrinsic_variance;
+    T_cl_cr_.reset();
+    if (extrinsics_free_ && !config_.estimate_stereo_extrinsic) T_cl_cr_ = prior.T_imu_cam0.inverse() * prior.T_imu_cam1;
     auto manifold = std::make_shared<PoseManifold>();
     window_->addExternalBlock(T_b_cl_.data(), 7, manifold, !extrinsics_free_);
-    window_->addExternalBlock(T_b_cr_.data(), 7, manifold, !extrinsics_free_);
+    window_->addExternalBlock(T_b_cr_.data(), 7, manifold, estimatedCameras() < 2);
     FeatureManagerConfig fc;
     fc.factor.pixel_sigma = config_.pixel_sigma;
     fc.factor.huber_delta = config_.huber_px / config_.pixel_sigma;
@@ -252,6 +254,7 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
     fc.triangulation = config_.triangulation;
     fc.max_reprojection_error = config_.max_reprojection_error;
     fc.min_observations = config_.min_feature_observations;
+    fc.rigid_stereo = T_cl_cr_;
     features_ = std::make_unique<FeatureManager>(fc, T_b_cl_.data(), T_b_cr_.data());
   }
   // Held extrinsics follow the filter's; estimated ones are the window's own after its first
@@ -265,7 +268,7 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
   const long frame = window_->addFrame(t, prior.p, prior.R, sb0, imu);
   auto& newest = window_->frameById(frame);
 
-  const std::vector<int> idx = windowStateIndices(extrinsics_free_);
+  const std::vector<int> idx = windowStateIndices(estimatedCameras());
   Eigen::MatrixXd P_u = selectBlock(P_prior, idx, idx);
   P_u.diagonal().array() += config_.prior_variance_floor;
   std::string error;
@@ -314,12 +317,14 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
     h.solve_linear_ms += 1e3 * s.linear_solver_time_in_seconds;
   };
   ceres::Solver::Summary summary = window_->solve();
+  followRigidStereo();
   h.initial_cost = summary.initial_cost;
   account(summary);
   h.outliers_removed = features_->removeOutliers(*window_);
   if (h.outliers_removed > 0 && config_.polish_iterations > 0 && summary.IsSolutionUsable()) {
     // Polishing after dropping outliers: the solution has only moved by what they pulled.
     summary = window_->solve(config_.polish_iterations);
+    followRigidStereo();
     account(summary);
   }
   h.final_cost = summary.final_cost;
@@ -346,7 +351,7 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
   Eigen::MatrixXd C;
   const WindowFactors factors{window_.get(), features_.get(), feet_.get(), &filter_factors_, T_b_cl_.data(),
                               T_b_cr_.data()};
-  if (!newestFrameCovariance(factors, extrinsics_free_, &C)) return fail(result, "the window's information matrix is singular");
+  if (!newestFrameCovariance(factors, estimatedCameras(), &C)) return fail(result, "the window's information matrix is singular");
   h.covariance_ms = msSince(tc);
 
   State& x = result.state;
@@ -359,7 +364,19 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
     x.T_imu_cam0 = readPose(T_b_cl_.data());
     x.T_imu_cam1 = readPose(T_b_cr_.data());
   }
-  result.covariance = conditionedCovariance(P_prior, idx, P_u, C);
+  if (T_cl_cr_) {
+    // The rig's right camera moves with the left: its covariance is the left's through the rig,
+    // and the filter learns both as one measurement.
+    const std::vector<int> both = windowStateIndices(2);
+    Eigen::MatrixXd E = Eigen::MatrixXd::Zero(27, 21);
+    E.topLeftCorner<21, 21>().setIdentity();
+    E.bottomRightCorner<6, 6>() = rigidRightExtrinsicJacobian(x.T_imu_cam0.R, *T_cl_cr_);
+    Eigen::MatrixXd P_both = selectBlock(P_prior, both, both);
+    P_both.diagonal().array() += config_.prior_variance_floor;
+    result.covariance = conditionedCovariance(P_prior, both, P_both, E * C * E.transpose());
+  } else {
+    result.covariance = conditionedCovariance(P_prior, idx, P_u, C);
+  }
   result.updated = true;
   result.in_window = true;
 
@@ -397,7 +414,7 @@ bool VikoModule::addFilterFactor(SlidingWindow::Frame& frame, const State& prior
                                                      {frame.speed_bias.data(), 9, 0, 0, nullptr, {}}};
   if (extrinsics_free_) {
     blocks.push_back({T_b_cl_.data(), 7, 0, 0, manifold, {}});
-    blocks.push_back({T_b_cr_.data(), 7, 0, 0, manifold, {}});
+    if (!T_cl_cr_) blocks.push_back({T_b_cr_.data(), 7, 0, 0, manifold, {}});
   }
   std::shared_ptr<MarginalizationPrior> q;
   if (window_->numFrames() == 1) {
@@ -432,6 +449,12 @@ bool VikoModule::addFilterFactor(SlidingWindow::Frame& frame, const State& prior
   window_->addFactor(cost, nullptr, q->addresses());
   filter_factors_.push_back({cost, nullptr, q->addresses()});
   return true;
+}
+
+void VikoModule::followRigidStereo() {
+  if (!T_cl_cr_) return;
+  const Pose T_b_cr = readPose(T_b_cl_.data()) * *T_cl_cr_;
+  storePose(T_b_cr.t, T_b_cr.R, T_b_cr_.data());
 }
 
 void VikoModule::pruneFilterFactors() {

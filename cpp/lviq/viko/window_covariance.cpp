@@ -9,10 +9,11 @@
 
 namespace lviq {
 
-std::vector<int> windowStateIndices(bool with_extrinsics) {
+std::vector<int> windowStateIndices(int cameras) {
   using I = StateIndex;
   std::vector<int> blocks = {I::kP, I::kR, I::kV, I::kBa, I::kBg};
-  if (with_extrinsics) blocks.insert(blocks.end(), {I::kTCam0, I::kRCam0, I::kTCam1, I::kRCam1});
+  if (cameras >= 1) blocks.insert(blocks.end(), {I::kTCam0, I::kRCam0});
+  if (cameras >= 2) blocks.insert(blocks.end(), {I::kTCam1, I::kRCam1});
   std::vector<int> idx;
   for (int b : blocks) {
     for (int k = 0; k < 3; ++k) idx.push_back(b + k);
@@ -50,7 +51,7 @@ StateCovariance conditionedCovariance(const StateCovariance& P_prior, const std:
   return 0.5 * (P + P.transpose());
 }
 
-bool newestFrameCovariance(const WindowFactors& f, bool with_extrinsics, Eigen::MatrixXd* cov) {
+bool newestFrameCovariance(const WindowFactors& f, int cameras, Eigen::MatrixXd* cov) {
   // The window's system at the solution on the tangent spaces (robust losses applied), the
   // inverse depths as diagonal blocks (each residual touches at most one) eliminated by
   // division (Schur complement); the frames (p, θ, v, ba, bg) in window order, then the extrinsics when they
@@ -64,9 +65,8 @@ bool newestFrameCovariance(const WindowFactors& f, bool with_extrinsics, Eigen::
     system.addBlock(frame.pose.data(), 7, &manifold, Kind::kDense);
     system.addBlock(frame.speed_bias.data(), 9, nullptr, Kind::kDense);
   }
-  const Kind extrinsic = with_extrinsics ? Kind::kDense : Kind::kConstant;
-  system.addBlock(f.T_b_cl, 7, &manifold, extrinsic);
-  system.addBlock(f.T_b_cr, 7, &manifold, extrinsic);
+  system.addBlock(f.T_b_cl, 7, &manifold, cameras >= 1 ? Kind::kDense : Kind::kConstant);
+  system.addBlock(f.T_b_cr, 7, &manifold, cameras >= 2 ? Kind::kDense : Kind::kConstant);
   for (double* l : f.features->inverseDepthBlocks()) system.addBlock(l, 1, nullptr, Kind::kDiagonal);
 
   auto add = [&](const WindowFactor& w) { system.addFactor(*w.cost, w.loss.get(), w.blocks.data()); };
@@ -92,7 +92,7 @@ bool newestFrameCovariance(const WindowFactors& f, bool with_extrinsics, Eigen::
   if (llt.info() != Eigen::Success) return false;
   // The kept blocks are the last m of S = L Lᵀ: their block of S⁻¹ is (L_mm L_mmᵀ)⁻¹, L_mm the
   // trailing diagonal block of L (its rows of L⁻¹ are zero left of it).
-  const int m = with_extrinsics ? 27 : 15;
+  const int m = 15 + 6 * cameras;
   const Eigen::MatrixXd L_mm = llt.matrixLLT().bottomRightCorner(m, m).triangularView<Eigen::Lower>();
   Eigen::MatrixXd L_inv = Eigen::MatrixXd::Identity(m, m);
   L_mm.triangularView<Eigen::Lower>().solveInPlace(L_inv);

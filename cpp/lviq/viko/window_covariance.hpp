@@ -23,14 +23,14 @@ struct WindowFactors {
   double* T_b_cr = nullptr;
 };
 
-/// Covariance of the newest frame's (δp, δθ, δv, δba, δbg) [+ cam0 (δt, δθ), cam1 (δt, δθ)
-/// with `with_extrinsics`]: J on the tangent spaces (robust losses applied), H = JᵀJ, the
-/// inverse depths eliminated by the Schur complement, the other frames by inversion. False
-/// when the system is singular.
-bool newestFrameCovariance(const WindowFactors& factors, bool with_extrinsics, Eigen::MatrixXd* cov);
+/// Covariance of the newest frame's (δp, δθ, δv, δba, δbg) [+ cam0 (δt, δθ) with `cameras` ≥ 1,
+/// + cam1 (δt, δθ) with 2; the others' extrinsics held]: J on the tangent spaces (robust losses
+/// applied), H = JᵀJ, the inverse depths eliminated by the Schur complement, the other frames
+/// by inversion. False when the system is singular.
+bool newestFrameCovariance(const WindowFactors& factors, int cameras, Eigen::MatrixXd* cov);
 
 /// The window's tangent order of the newest frame (above) as indices of the 35-dim state.
-std::vector<int> windowStateIndices(bool with_extrinsics);
+std::vector<int> windowStateIndices(int cameras);
 
 /// P(rows, cols).
 Eigen::MatrixXd selectBlock(const StateCovariance& P, const std::vector<int>& rows, const std::vector<int>& cols);

@@ -105,6 +105,8 @@ class VikoSection(_Section):
         None, description="window frames that must have seen a feature before it enters the solve (1: at once)")
     w_co: Optional[float] = Field(None, ge=0, description="depth-consistency weight (eq. 6)")
     estimate_extrinsics: Optional[bool] = Field(None, description="estimate T_imu_cam0/1 in the window")
+    estimate_stereo_extrinsic: Optional[bool] = Field(
+        None, description="with estimate_extrinsics: the right camera's pose in the left's estimated too (off: the rig moves as one)")
     pixel_sigma: Optional[PositiveFloat] = Field(None, description="feature observation noise (px)")
     huber_px: Optional[PositiveFloat] = Field(None, description="Huber threshold (px)")
     lidar_scans: Optional[PositiveInt] = Field(None, description="recent scans for depth consistency")
@@ -197,6 +199,7 @@ CORE_FIELDS = {
     ("viko", "min_feature_observations"): "viko_min_feature_observations",
     ("viko", "w_co"): "viko_w_co",
     ("viko", "estimate_extrinsics"): "viko_estimate_extrinsics",
+    ("viko", "estimate_stereo_extrinsic"): "viko_estimate_stereo_extrinsic",
     ("viko", "pixel_sigma"): "viko_pixel_sigma",
     ("viko", "huber_px"): "viko_huber_px",
     ("viko", "lidar_scans"): "viko_lidar_scans",
