@@ -105,6 +105,8 @@ void bindConfig(py::module_& m) {
   field<int>(cls, "viko_max_iterations", N([](Config& c) -> int& { return c.viko.max_iterations; }), "solver iterations per frame");
   field<int>(cls, "viko_polish_iterations", N([](Config& c) -> int& { return c.viko.polish_iterations; }),
              "solver iterations after the outlier gate (0: none)");
+  field<int>(cls, "viko_polish_min_outliers", N([](Config& c) -> int& { return c.viko.polish_min_outliers; }),
+             "features the outlier gate must remove for the polish to run");
   field<double>(cls, "viko_function_tolerance", D([](Config& c) -> double& { return c.viko.function_tolerance; }),
                 "a solve stops when an iteration lowers the cost by less than this fraction");
   field<int>(cls, "viko_min_feature_observations", N([](Config& c) -> int& { return c.viko.min_feature_observations; }),

@@ -74,6 +74,7 @@ void bindVikoModule(py::module_& m) {
       .def_readwrite("max_reprojection_error", &VikoConfig::max_reprojection_error)
       .def_readwrite("max_iterations", &VikoConfig::max_iterations)
       .def_readwrite("polish_iterations", &VikoConfig::polish_iterations)
+      .def_readwrite("polish_min_outliers", &VikoConfig::polish_min_outliers)
       .def_readwrite("max_solver_time", &VikoConfig::max_solver_time)
       .def_readwrite("min_features", &VikoConfig::min_features)
       .def_readwrite("min_feature_observations", &VikoConfig::min_feature_observations)

@@ -121,6 +121,8 @@ TEST(Estimator, NegativeVikoPolishIterationsAreRefused) {
   EXPECT_THROW(Estimator{c}, std::invalid_argument);
   c.viko.polish_iterations = 0;
   EXPECT_NO_THROW(Estimator{c});
+  c.viko.polish_min_outliers = 0;
+  EXPECT_THROW(Estimator{c}, std::invalid_argument);
 }
 
 TEST(Estimator, ModesWithoutTheirModuleAreRefusedOrReported) {

@@ -1,8 +1,8 @@
 // The VIKO module's back end on a synthetic stereo scene (tracks injected with processTracks):
 // VIO accuracy against ground truth and against IMU-only propagation, re-anchored features,
 // depth consistency pulling noisy feature depths onto the LiDAR planes, the outlier gate and its
-// polish, the stereo pair held rigid, and the refusals (too few features, a prior the images
-// contradict).
+// polish (and when it waits), the stereo pair held rigid, and the refusals (too few features, a
+// prior the images contradict).
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
@@ -223,9 +223,10 @@ struct GateRun {
   bool feature_kept = true;  ///< the bad feature still in the window after that frame
 };
 
-GateRun runWithOneBadObservation(int polish_iterations) {
+GateRun runWithOneBadObservation(int polish_iterations, int polish_min_outliers = 1) {
   VikoConfig config;
   config.polish_iterations = polish_iterations;
+  config.polish_min_outliers = polish_min_outliers;
   const int bad_frame = 8;
   int64_t bad_id = -1;
   GateRun out;
@@ -259,6 +260,19 @@ TEST(VikoModule, TheOutlierGateRemovesABadObservationAndPolishes) {
   EXPECT_DOUBLE_EQ(none.gated.initial_cost, two.gated.initial_cost);
   EXPECT_GT(two.gated.solve_iterations, none.gated.solve_iterations);
   EXPECT_LE(two.gated.solve_iterations, none.gated.solve_iterations + 2 + 1);  // Ceres counts iteration 0
+}
+
+// The polish waits for enough removed features (polish_min_outliers): asked for one more than
+// the gate removed here it does not run (the frame as without a polish), asked for as many it does.
+TEST(VikoModule, ThePolishWaitsForEnoughOutliers) {
+  const GateRun none = runWithOneBadObservation(0);
+  const int removed = none.gated.outliers_removed;
+  ASSERT_GE(removed, 1);
+  const GateRun below = runWithOneBadObservation(2, removed + 1), at = runWithOneBadObservation(2, removed);
+  EXPECT_EQ(below.gated.outliers_removed, removed);
+  EXPECT_EQ(below.gated.solve_iterations, none.gated.solve_iterations);
+  EXPECT_DOUBLE_EQ(below.gated.final_cost, none.gated.final_cost);
+  EXPECT_GT(at.gated.solve_iterations, none.gated.solve_iterations);
 }
 
 // Camera extrinsics estimated from a prior of 5 mrad and 1 cm. With the stereo pair held rigid

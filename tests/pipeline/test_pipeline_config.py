@@ -116,6 +116,7 @@ def test_bad_set_keys_say_what_exists(item, words):
     ({"overrides": ["imu.noise_inflation=0.5"]}, ["imu.noise_inflation", "greater than or equal to 1"]),
     ({"overrides": ["viko.function_tolerance=1.5"]}, ["viko.function_tolerance", "less than 1"]),
     ({"overrides": ["viko.polish_iterations=-1"]}, ["viko.polish_iterations", "greater than or equal to 0"]),
+    ({"overrides": ["viko.polish_min_outliers=0"]}, ["viko.polish_min_outliers", "greater than 0"]),
     ({"mode": "fast"}, ["unknown mode 'fast'", "full_no_legs"]),
     ({"overrides": ["mode=fast"]}, ["unknown mode 'fast'"]),
     ({"overrides": ["extrinsics.T_imu_lidar=[[2,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]"]}, ["orthonormal"]),

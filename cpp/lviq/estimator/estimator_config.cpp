@@ -81,6 +81,7 @@ void EstimatorConfig::validate() const {
   if (!(viko.w_co >= 0.0)) fail("viko.w_co must be >= 0");
   if (viko.max_iterations < 1) fail("viko.max_iterations must be >= 1");
   if (viko.polish_iterations < 0) fail("viko.polish_iterations must be >= 0");
+  if (viko.polish_min_outliers < 1) fail("viko.polish_min_outliers must be >= 1");
   if (!(viko.function_tolerance > 0.0 && viko.function_tolerance < 1.0)) {
     fail("viko.function_tolerance must be in (0, 1)");
   }

@@ -321,7 +321,8 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
   h.initial_cost = summary.initial_cost;
   account(summary);
   h.outliers_removed = features_->removeOutliers(*window_);
-  if (h.outliers_removed > 0 && config_.polish_iterations > 0 && summary.IsSolutionUsable()) {
+  if (h.outliers_removed > 0 && h.outliers_removed >= config_.polish_min_outliers && config_.polish_iterations > 0 &&
+      summary.IsSolutionUsable()) {
     // Polishing after dropping outliers: the solution has only moved by what they pulled.
     summary = window_->solve(config_.polish_iterations);
     followRigidStereo();

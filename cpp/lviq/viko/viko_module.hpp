@@ -76,6 +76,10 @@ struct VikoConfig {
   /// frame's solve absorbs the change, as VINS-Fusion does). One step gives the ATE of two on
   /// every built-in scenario; none costs the corridor 6 % (docs/viko.md "The polish").
   int polish_iterations = 1;
+  /// The polish runs only when the gate removed at least this many features (1: whenever it
+  /// removed one). A feature or two moves the optimum by less than the next frame's solve
+  /// takes in its stride (docs/viko.md "The polish").
+  int polish_min_outliers = 1;
   /// A solve stops once an iteration lowers the cost by less than this fraction. Ceres' default
   /// (1e-6) ran every solve to the iteration cap although nearly all of the cost's decrease is
   /// in the first steps; 1e-3 stops there (4 instead of 10 iterations per frame on campus_trot)

@@ -97,6 +97,8 @@ class VikoSection(_Section):
     max_iterations: Optional[PositiveInt] = Field(None, description="solver iterations per frame")
     polish_iterations: Optional[NonNegativeInt] = Field(
         None, description="solver iterations after the outlier gate removed observations (0: none)")
+    polish_min_outliers: Optional[PositiveInt] = Field(
+        None, description="features the outlier gate must remove for the polish to run")
     function_tolerance: Optional[float] = Field(None, gt=0, lt=1,
                                                 description="a solve stops when an iteration lowers the cost by less than this fraction")
     max_features: Optional[PositiveInt] = Field(None, description="features tracked per frame")
@@ -193,6 +195,7 @@ CORE_FIELDS = {
     ("viko", "window_size"): "viko_window_size",
     ("viko", "max_iterations"): "viko_max_iterations",
     ("viko", "polish_iterations"): "viko_polish_iterations",
+    ("viko", "polish_min_outliers"): "viko_polish_min_outliers",
     ("viko", "function_tolerance"): "viko_function_tolerance",
     ("viko", "max_features"): "viko_max_features",
     ("viko", "min_features"): "viko_min_features",
