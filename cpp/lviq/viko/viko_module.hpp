@@ -77,9 +77,11 @@ struct VikoConfig {
   /// every built-in scenario; none costs the corridor 6 % (docs/viko.md "The polish").
   int polish_iterations = 1;
   /// The polish runs only when the gate removed at least this many features (1: whenever it
-  /// removed one). A feature or two moves the optimum by less than the next frame's solve
-  /// takes in its stride (docs/viko.md "The polish").
-  int polish_min_outliers = 1;
+  /// removed one). A few features move the optimum by less than the next frame's solve takes in
+  /// its stride: the gate removes some in 85 % of campus_trot's frames, 6 or more in 2 %, and
+  /// polishing only those gives the ATE of polishing all at a sixth less window solve
+  /// (docs/viko.md "The polish").
+  int polish_min_outliers = 6;
   /// A solve stops once an iteration lowers the cost by less than this fraction. Ceres' default
   /// (1e-6) ran every solve to the iteration cap although nearly all of the cost's decrease is
   /// in the first steps; 1e-3 stops there (4 instead of 10 iterations per frame on campus_trot)
