@@ -82,6 +82,53 @@ void setBlock(double** jacobians, int index, int row, const Eigen::Matrix<double
   J.template middleRows<Rows>(row) = block;
 }
 
+// Both cameras of frame j, for the stereo factors: (r_cl, r_cr) and, with Jacobians, the 4 x 19
+// chain on (pose_i, pose_j, left extrinsic as anchor and as left target, λ) and ∂r_cr/∂(right
+// target extrinsic), 2 x 6.
+struct StereoResidual {
+  bool in_front = false;
+  Eigen::Vector4d r;
+  Eigen::Matrix<double, 4, 19> chain;
+  Mat26 d_right_ext;
+};
+
+StereoResidual stereoResidual(const Vec3& anchor, double lambda, const PoseBlock& Ti, const PoseBlock& Tj,
+                              const PoseBlock& ext_l, const PoseBlock& ext_r, const Vec2& left, const Vec2& right,
+                              const Eigen::Matrix2d& sqrt_info_left, const Eigen::Matrix2d& sqrt_info_right,
+                              bool with_jacobians) {
+  StereoResidual out;
+  const BodyPoint b = bodyPoint(anchor, lambda, Ti, Tj, ext_l);
+  const CameraResidual L = cameraResidual(b, ext_l, left, sqrt_info_left, with_jacobians);
+  const CameraResidual R = cameraResidual(b, ext_r, right, sqrt_info_right, with_jacobians);
+  if (!L.in_front || !R.in_front) return out;
+  out.in_front = true;
+  out.r << L.r, R.r;
+  if (!with_jacobians) return out;
+  out.chain << L.d_chain, R.d_chain;
+  // The left extrinsic enters the left residual twice: as anchor and as target camera.
+  out.chain.block<2, 6>(0, 12) += L.d_target_ext;
+  out.d_right_ext = R.d_target_ext;
+  return out;
+}
+
+// The chain's pose_i, pose_j and left-extrinsic columns lifted into blocks 0-2, its λ column into
+// block `lambda_block`.
+void setStereoJacobians(double** jacobians, const Eigen::Matrix<double, 4, 19>& chain, const PoseBlock& Ti,
+                        const PoseBlock& Tj, const PoseBlock& ext_l, int lambda_block) {
+  auto lift = [&](int index, const Eigen::Matrix<double, 4, 6>& tangent, const Quat& q) {
+    if (jacobians[index] == nullptr) return;
+    Eigen::Map<Eigen::Matrix<double, 4, 7, Eigen::RowMajor>> J(jacobians[index]);
+    J = liftPoseJacobian<4>(tangent, q);
+  };
+  lift(0, chain.middleCols<6>(0), Ti.q);
+  lift(1, chain.middleCols<6>(6), Tj.q);
+  lift(2, chain.middleCols<6>(12), ext_l.q);
+  if (jacobians[lambda_block] != nullptr) {
+    Eigen::Map<Eigen::Vector4d> J(jacobians[lambda_block]);
+    J = chain.col(18);
+  }
+}
+
 }  // namespace
 
 Eigen::Matrix2d reprojectionSqrtInformation(const Vec2& focal, double pixel_sigma) {
@@ -98,36 +145,22 @@ bool StereoReprojectionFactor::Evaluate(double const* const* parameters, double*
                                         double** jacobians) const {
   const PoseBlock Ti(parameters[0]), Tj(parameters[1]), ext_l(parameters[2]), ext_r(parameters[3]);
   const double lambda = parameters[4][0];
-  const bool with_jacobians = jacobians != nullptr;
-  const BodyPoint b = bodyPoint(anchor_, lambda, Ti, Tj, ext_l);
-  const CameraResidual L = cameraResidual(b, ext_l, left_, sqrt_info_left_, with_jacobians);
-  const CameraResidual R = cameraResidual(b, ext_r, right_, sqrt_info_right_, with_jacobians);
+  const StereoResidual s = stereoResidual(anchor_, lambda, Ti, Tj, ext_l, ext_r, left_, right_, sqrt_info_left_,
+                                          sqrt_info_right_, jacobians != nullptr);
   // A point behind a camera at the state tried gives nothing instead of failing the evaluation:
   // a failed evaluation makes the solver reject the step, and a feature near the camera plane
   // can then stall every step of the window; the outlier pass after the solve drops such a
-  // feature (FeatureManager). The same in the two factors below.
-  if (!L.in_front || !R.in_front) return zeroEvaluation(*this, residuals, jacobians);
+  // feature (FeatureManager). The same in the factors below.
+  if (!s.in_front) return zeroEvaluation(*this, residuals, jacobians);
   Eigen::Map<Eigen::Vector4d> r(residuals);
-  r << L.r, R.r;
-  if (!with_jacobians) return true;
-  Eigen::Matrix<double, 4, 19> chain;
-  chain << L.d_chain, R.d_chain;
-  // The left extrinsic enters the left residual twice: as anchor and as target camera.
-  chain.block<2, 6>(0, 12) += L.d_target_ext;
-  auto lift = [&](int index, const Eigen::Matrix<double, 4, 6>& tangent, const Quat& q) {
-    if (jacobians[index] == nullptr) return;
-    Eigen::Map<Eigen::Matrix<double, 4, 7, Eigen::RowMajor>> J(jacobians[index]);
-    J = liftPoseJacobian<4>(tangent, q);
-  };
-  lift(0, chain.middleCols<6>(0), Ti.q);
-  lift(1, chain.middleCols<6>(6), Tj.q);
-  lift(2, chain.middleCols<6>(12), ext_l.q);
-  Eigen::Matrix<double, 4, 6> right_ext;
-  right_ext << Mat26::Zero(), R.d_target_ext;
-  lift(3, right_ext, ext_r.q);
-  if (jacobians[4] != nullptr) {
-    Eigen::Map<Eigen::Vector4d> J(jacobians[4]);
-    J = chain.col(18);
+  r = s.r;
+  if (jacobians == nullptr) return true;
+  setStereoJacobians(jacobians, s.chain, Ti, Tj, ext_l, 4);
+  if (jacobians[3] != nullptr) {
+    Eigen::Matrix<double, 4, 6> right_ext;
+    right_ext << Mat26::Zero(), s.d_right_ext;
+    Eigen::Map<Eigen::Matrix<double, 4, 7, Eigen::RowMajor>> J(jacobians[3]);
+    J = liftPoseJacobian<4>(right_ext, ext_r.q);
   }
   return true;
 }
@@ -202,31 +235,15 @@ bool RigidStereoReprojectionFactor::Evaluate(double const* const* parameters, do
   double right[7];
   storePose(ext_l.R * T_cl_cr_.t + ext_l.p, ext_l.R * T_cl_cr_.R, right);
   const PoseBlock ext_r(right);
-  const bool with_jacobians = jacobians != nullptr;
-  const BodyPoint b = bodyPoint(anchor_, lambda, Ti, Tj, ext_l);
-  const CameraResidual L = cameraResidual(b, ext_l, left_, sqrt_info_left_, with_jacobians);
-  const CameraResidual R = cameraResidual(b, ext_r, right_, sqrt_info_right_, with_jacobians);
-  if (!L.in_front || !R.in_front) return zeroEvaluation(*this, residuals, jacobians);  // as StereoReprojectionFactor
+  StereoResidual s = stereoResidual(anchor_, lambda, Ti, Tj, ext_l, ext_r, left_, right_, sqrt_info_left_,
+                                    sqrt_info_right_, jacobians != nullptr);
+  if (!s.in_front) return zeroEvaluation(*this, residuals, jacobians);  // as StereoReprojectionFactor
   Eigen::Map<Eigen::Vector4d> r(residuals);
-  r << L.r, R.r;
-  if (!with_jacobians) return true;
-  Eigen::Matrix<double, 4, 19> chain;
-  chain << L.d_chain, R.d_chain;
-  // The left extrinsic is the anchor camera, the left target and, through the rig, the right target.
-  chain.block<2, 6>(0, 12) += L.d_target_ext;
-  chain.block<2, 6>(2, 12) += R.d_target_ext * rigidRightExtrinsicJacobian(ext_l.R, T_cl_cr_);
-  auto lift = [&](int index, const Eigen::Matrix<double, 4, 6>& tangent, const Quat& q) {
-    if (jacobians[index] == nullptr) return;
-    Eigen::Map<Eigen::Matrix<double, 4, 7, Eigen::RowMajor>> J(jacobians[index]);
-    J = liftPoseJacobian<4>(tangent, q);
-  };
-  lift(0, chain.middleCols<6>(0), Ti.q);
-  lift(1, chain.middleCols<6>(6), Tj.q);
-  lift(2, chain.middleCols<6>(12), ext_l.q);
-  if (jacobians[3] != nullptr) {
-    Eigen::Map<Eigen::Vector4d> J(jacobians[3]);
-    J = chain.col(18);
-  }
+  r = s.r;
+  if (jacobians == nullptr) return true;
+  // Through the rig the left extrinsic is the right target camera too.
+  s.chain.block<2, 6>(2, 12) += s.d_right_ext * rigidRightExtrinsicJacobian(ext_l.R, T_cl_cr_);
+  setStereoJacobians(jacobians, s.chain, Ti, Tj, ext_l, 3);
   return true;
 }
 
