@@ -232,8 +232,9 @@ bool RigidStereoReprojectionFactor::Evaluate(double const* const* parameters, do
   const PoseBlock Ti(parameters[0]), Tj(parameters[1]), ext_l(parameters[2]);
   const double lambda = parameters[3][0];
   // The right camera's block as the rig puts it; only its values are read from it.
+  const Pose T_b_cr = Pose(ext_l.R, ext_l.p) * T_cl_cr_;
   double right[7];
-  storePose(ext_l.R * T_cl_cr_.t + ext_l.p, ext_l.R * T_cl_cr_.R, right);
+  storePose(T_b_cr.t, T_b_cr.R, right);
   const PoseBlock ext_r(right);
   StereoResidual s = stereoResidual(anchor_, lambda, Ti, Tj, ext_l, ext_r, left_, right_, sqrt_info_left_,
                                     sqrt_info_right_, jacobians != nullptr);
