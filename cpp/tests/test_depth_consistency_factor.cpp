@@ -63,39 +63,36 @@ TEST(DepthConsistencyFactor, ResidualNormMatchesTheCostAndJacobiansMatchNumeric)
   std::mt19937 rng(21);
   std::normal_distribution<double> n(0.0, 1.0);
   const PoseManifold m;
-  const Mat3 R_bc = (Mat3() << 0, 0, 1, -1, 0, 0, 0, -1, 0).finished();
   // Offsets from the mean from inside the series branch (m ≈ 0) to far outside the cell.
   for (double offset : {0.0, 1e-5, 0.005, 0.05, 0.3, 2.0}) {
-    Block pose = poseBlock(Vec3(n(rng), n(rng), n(rng)), so3::Exp(Vec3(0.3 * n(rng), 0.3 * n(rng), n(rng))));
-    Block ext = poseBlock(Vec3(0.05, 0.02, -0.01), so3::Exp(Vec3(0.01, 0.02, -0.01)) * R_bc);
+    // The anchor's left camera pose T_w_cl.
+    Block camera = poseBlock(Vec3(n(rng), n(rng), n(rng)), so3::Exp(Vec3(0.3 * n(rng), 0.3 * n(rng), n(rng))));
     const Vec2 u(0.1 * n(rng), 0.1 * n(rng));
     Block inverse_depth = {1.0 / (3.0 + n(rng) * 0.3)};
-    const PoseBlock T(pose.data()), E(ext.data());
-    const Vec3 p_w = T.R * (E.R * u.homogeneous() / inverse_depth[0] + E.p) + T.p;
+    const PoseBlock T(camera.data());
+    const Vec3 p_w = T.R * u.homogeneous() / inverse_depth[0] + T.p;
     const Vec3 mean = p_w - offset * Vec3(n(rng), n(rng), n(rng)).normalized();
     const DepthConsistencyFactor f(u, mean, planeInformation());
-    const Eigen::VectorXd r = testing::evaluateResidual(f, {pose, ext, inverse_depth});
+    const Eigen::VectorXd r = testing::evaluateResidual(f, {camera, inverse_depth});
     EXPECT_NEAR(r.squaredNorm(), f.cost(p_w), 1e-12) << "offset " << offset;
-    testing::expectJacobiansMatchNumeric(f, {pose, ext, inverse_depth}, {&m, &m, nullptr}, 1e-6, 1e-7);
+    testing::expectJacobiansMatchNumeric(f, {camera, inverse_depth}, {&m, nullptr}, 1e-6, 1e-7);
   }
 }
 
 TEST(DepthConsistencyFactor, PullsTheDepthOntoTheCell) {
-  const Block pose = poseBlock(Vec3(0.5, -0.2, 0.1), so3::Exp(Vec3(0.0, 0.0, 0.4)));
-  const Mat3 R_bc = (Mat3() << 0, 0, 1, -1, 0, 0, 0, -1, 0).finished();
-  const Block ext = poseBlock(Vec3(0.05, 0.0, 0.0), R_bc);
+  const Mat3 R_wc = so3::Exp(Vec3(0.0, 0.0, 0.4)) * (Mat3() << 0, 0, 1, -1, 0, 0, 0, -1, 0).finished();
+  const Block camera = poseBlock(Vec3(0.5, -0.2, 0.1), R_wc);
   const Vec2 u(0.05, -0.02);
-  const PoseBlock T(pose.data()), E(ext.data());
+  const PoseBlock T(camera.data());
   const double true_depth = 5.0;
-  const Vec3 mean = T.R * (E.R * u.homogeneous() * true_depth + E.p) + T.p;
+  const Vec3 mean = T.R * u.homogeneous() * true_depth + T.p;
   Block inverse_depth = {1.0 / 4.8};
   ceres::Problem problem;
   DepthConsistencyOptions options;
   options.weight = 1.0;
   problem.AddResidualBlock(new DepthConsistencyFactor(u, mean, planeInformation(), options), nullptr,
-                           const_cast<double*>(pose.data()), const_cast<double*>(ext.data()), inverse_depth.data());
-  problem.SetParameterBlockConstant(pose.data());
-  problem.SetParameterBlockConstant(ext.data());
+                           const_cast<double*>(camera.data()), inverse_depth.data());
+  problem.SetParameterBlockConstant(camera.data());
   ceres::Solver::Options solver;
   ceres::Solver::Summary summary;
   ceres::Solve(solver, &problem, &summary);

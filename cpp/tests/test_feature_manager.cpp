@@ -36,21 +36,22 @@ StereoFrameTracks select(const StereoFrameTracks& all, int steady, int extra) {
 
 struct Rig {
   StereoScene scene;
-  std::array<double, 7> T_b_cl{}, T_b_cr{};
+  std::array<double, 7> T_b_cl{}, T_cl_cr{};
   SlidingWindow window;
   FeatureManager features;
   std::mt19937 rng{3};
   std::vector<int> lengths;
   double t_prev = -1.0;
 
-  explicit Rig(int min_observations)
-      : window(SlidingWindowConfig{}), features(config(min_observations), T_b_cl.data(), T_b_cr.data()) {
+  explicit Rig(int min_observations) : window(SlidingWindowConfig{}), features(config(min_observations), T_cl_cr.data()) {
     scene.pixel_noise = 0.0;
+    const Pose stereo = scene.T_b_cl.inverse() * scene.T_b_cr;
     storePose(scene.T_b_cl.t, scene.T_b_cl.R, T_b_cl.data());
-    storePose(scene.T_b_cr.t, scene.T_b_cr.R, T_b_cr.data());
+    storePose(stereo.t, stereo.R, T_cl_cr.data());
     auto manifold = std::make_shared<PoseManifold>();
     window.addExternalBlock(T_b_cl.data(), 7, manifold, true);
-    window.addExternalBlock(T_b_cr.data(), 7, manifold, true);
+    window.addExternalBlock(T_cl_cr.data(), 7, manifold, true);
+    window.setCameraFrame(T_b_cl.data());
   }
   static FeatureManagerConfig config(int min_observations) {
     FeatureManagerConfig c;

@@ -13,9 +13,10 @@ using Block = std::vector<double>;
 using testing::poseBlock;
 
 // A stereo rig like EuRoC's (camera z forward, body x forward) and two body poses that both
-// see one world point with both cameras.
+// see one world point with both cameras. The factors' blocks are the left cameras' poses
+// T_w_cl = T_w_b·T_b_cl and the pair's T_cl_cr.
 struct Scene {
-  Block pose_i, pose_j, ext_l, ext_r, inverse_depth;
+  Block cam_i, cam_j, stereo, inverse_depth;
   Vec2 anchor, left_j, right_j, right_i;
   Eigen::Isometry3d T_wi, T_wj, T_bl, T_br;
 };
@@ -26,6 +27,13 @@ Eigen::Isometry3d isometry(const Vec3& p, const Mat3& R) {
   T.translation() = p;
   return T;
 }
+
+Eigen::Isometry3d isometry(const Block& pose) {
+  const PoseBlock b(pose.data());
+  return isometry(b.p, b.R);
+}
+
+Block poseBlockOf(const Eigen::Isometry3d& T) { return poseBlock(T.translation(), T.linear()); }
 
 Vec2 normalizedIn(const Eigen::Isometry3d& T_w_c, const Vec3& p_w) {
   const Vec3 p = T_w_c.inverse() * p_w;
@@ -50,10 +58,9 @@ Scene makeScene(std::mt19937& rng) {
   s.left_j = normalizedIn(s.T_wj * s.T_bl, p_w);
   s.right_j = normalizedIn(s.T_wj * s.T_br, p_w);
   s.right_i = normalizedIn(s.T_wi * s.T_br, p_w);
-  s.pose_i = poseBlock(s.T_wi.translation(), s.T_wi.linear());
-  s.pose_j = poseBlock(s.T_wj.translation(), s.T_wj.linear());
-  s.ext_l = poseBlock(s.T_bl.translation(), s.T_bl.linear());
-  s.ext_r = poseBlock(s.T_br.translation(), s.T_br.linear());
+  s.cam_i = poseBlockOf(T_wl_i);
+  s.cam_j = poseBlockOf(s.T_wj * s.T_bl);
+  s.stereo = poseBlockOf(s.T_bl.inverse() * s.T_br);
   return s;
 }
 
@@ -77,13 +84,40 @@ TEST(StereoReprojectionFactor, ZeroAtTheTruthAndPixelsElsewhere) {
   std::mt19937 rng(11);
   Scene s = makeScene(rng);
   const StereoReprojectionFactor f(s.anchor, s.left_j, s.right_j, kInfo, kInfo);
-  EXPECT_LT(testing::evaluateResidual(f, {s.pose_i, s.pose_j, s.ext_l, s.ext_r, s.inverse_depth}).norm(), 1e-9);
+  EXPECT_LT(testing::evaluateResidual(f, {s.cam_i, s.cam_j, s.stereo, s.inverse_depth}).norm(), 1e-9);
   // One pixel of error in the left observation is 1/1.5 sigma.
   const StereoReprojectionFactor shifted(s.anchor, s.left_j + Vec2(1.0 / 458.0, 0.0), s.right_j, kInfo, kInfo);
-  const Eigen::VectorXd r =
-      testing::evaluateResidual(shifted, {s.pose_i, s.pose_j, s.ext_l, s.ext_r, s.inverse_depth});
+  const Eigen::VectorXd r = testing::evaluateResidual(shifted, {s.cam_i, s.cam_j, s.stereo, s.inverse_depth});
   EXPECT_NEAR(r[0], 1.0 / 1.5, 1e-9);
   EXPECT_LT(r.tail<3>().norm(), 1e-9);
+}
+
+// Away from the truth the residuals are eq. 14's, written on body poses and both extrinsics:
+// P_c,j = R_bcᵀ (R_jᵀ (R_i (R_bl P_cl,i + t_bl) + p_i − p_j) − t_bc), for the cameras that the
+// blocks give (T_w_b = T_w_cl·T_b_cl⁻¹, T_b_cr = T_b_cl·T_cl_cr).
+TEST(StereoReprojectionFactor, IsEq14OnTheBodyPosesAndBothExtrinsics) {
+  std::mt19937 rng(21);
+  for (int trial = 0; trial < 5; ++trial) {
+    Scene s = makeScene(rng);
+    perturb(rng, {&s.cam_i, &s.cam_j, &s.stereo}, s.inverse_depth);
+    const Eigen::Isometry3d T_wi = isometry(s.cam_i) * s.T_bl.inverse(), T_wj = isometry(s.cam_j) * s.T_bl.inverse();
+    const Eigen::Isometry3d T_br = s.T_bl * isometry(s.stereo);
+    const Vec3 p_b = s.T_bl * (s.anchor.homogeneous() / s.inverse_depth[0]);
+    const Vec3 p_bj = T_wj.inverse() * (T_wi * p_b);
+    const Vec3 p_l = s.T_bl.inverse() * p_bj, p_r = T_br.inverse() * p_bj;
+    Eigen::Vector4d expected;
+    expected << kInfo * (s.left_j - p_l.head<2>() / p_l.z()), kInfo * (s.right_j - p_r.head<2>() / p_r.z());
+    const StereoReprojectionFactor f(s.anchor, s.left_j, s.right_j, kInfo, kInfo);
+    const Eigen::VectorXd r = testing::evaluateResidual(f, {s.cam_i, s.cam_j, s.stereo, s.inverse_depth});
+    EXPECT_GT(r.norm(), 1.0);
+    EXPECT_LT((r - expected).norm(), 1e-9 * r.norm());
+    const AnchorStereoFactor a(s.anchor, s.right_i, kInfo);
+    const Vec3 p_ri = T_br.inverse() * p_b;
+    EXPECT_LT((testing::evaluateResidual(a, {s.stereo, s.inverse_depth}) -
+               kInfo * (s.right_i - p_ri.head<2>() / p_ri.z()))
+                  .norm(),
+              1e-9);
+  }
 }
 
 TEST(StereoReprojectionFactor, JacobiansMatchNumericDifferentiation) {
@@ -92,9 +126,8 @@ TEST(StereoReprojectionFactor, JacobiansMatchNumericDifferentiation) {
   for (int trial = 0; trial < 5; ++trial) {
     Scene s = makeScene(rng);
     const StereoReprojectionFactor f(s.anchor, s.left_j, s.right_j, kInfo, kInfo);
-    perturb(rng, {&s.pose_i, &s.pose_j, &s.ext_l, &s.ext_r}, s.inverse_depth);
-    testing::expectJacobiansMatchNumeric(f, {s.pose_i, s.pose_j, s.ext_l, s.ext_r, s.inverse_depth},
-                                         {&m, &m, &m, &m, nullptr});
+    perturb(rng, {&s.cam_i, &s.cam_j, &s.stereo}, s.inverse_depth);
+    testing::expectJacobiansMatchNumeric(f, {s.cam_i, s.cam_j, s.stereo, s.inverse_depth}, {&m, &m, &m, nullptr});
   }
 }
 
@@ -104,9 +137,9 @@ TEST(MonoReprojectionFactor, JacobiansMatchNumericDifferentiation) {
   for (int trial = 0; trial < 5; ++trial) {
     Scene s = makeScene(rng);
     const MonoReprojectionFactor f(s.anchor, s.left_j, kInfo);
-    EXPECT_LT(testing::evaluateResidual(f, {s.pose_i, s.pose_j, s.ext_l, s.inverse_depth}).norm(), 1e-9);
-    perturb(rng, {&s.pose_i, &s.pose_j, &s.ext_l}, s.inverse_depth);
-    testing::expectJacobiansMatchNumeric(f, {s.pose_i, s.pose_j, s.ext_l, s.inverse_depth}, {&m, &m, &m, nullptr});
+    EXPECT_LT(testing::evaluateResidual(f, {s.cam_i, s.cam_j, s.inverse_depth}).norm(), 1e-9);
+    perturb(rng, {&s.cam_i, &s.cam_j}, s.inverse_depth);
+    testing::expectJacobiansMatchNumeric(f, {s.cam_i, s.cam_j, s.inverse_depth}, {&m, &m, nullptr});
   }
 }
 
@@ -116,82 +149,9 @@ TEST(AnchorStereoFactor, JacobiansMatchNumericDifferentiation) {
   for (int trial = 0; trial < 5; ++trial) {
     Scene s = makeScene(rng);
     const AnchorStereoFactor f(s.anchor, s.right_i, kInfo);
-    EXPECT_LT(testing::evaluateResidual(f, {s.ext_l, s.ext_r, s.inverse_depth}).norm(), 1e-9);
-    perturb(rng, {&s.ext_l, &s.ext_r}, s.inverse_depth);
-    testing::expectJacobiansMatchNumeric(f, {s.ext_l, s.ext_r, s.inverse_depth}, {&m, &m, nullptr});
-  }
-}
-
-// The rig's right camera T_b_cl·T_cl_cr as a pose block.
-Block rigRight(const Block& ext_l, const Pose& T_cl_cr) {
-  const PoseBlock l(ext_l.data());
-  return poseBlock(l.R * T_cl_cr.t + l.p, l.R * T_cl_cr.R);
-}
-
-Pose stereoCalibration(const Scene& s) {
-  const Eigen::Isometry3d T = s.T_bl.inverse() * s.T_br;
-  return Pose(T.linear(), T.translation());
-}
-
-// Held rigid, the pair gives the residuals of the free factors with T_b_cr = T_b_cl·T_cl_cr,
-// also away from the truth, and the Jacobians w.r.t. the left extrinsic carry the right
-// camera's through the rig.
-TEST(RigidStereoReprojectionFactor, IsTheStereoFactorWithTheRigsRightCameraAndMatchesNumericJacobians) {
-  std::mt19937 rng(17);
-  const PoseManifold m;
-  for (int trial = 0; trial < 5; ++trial) {
-    Scene s = makeScene(rng);
-    const Pose T_cl_cr = stereoCalibration(s);
-    const RigidStereoReprojectionFactor f(s.anchor, s.left_j, s.right_j, kInfo, kInfo, T_cl_cr);
-    EXPECT_LT(testing::evaluateResidual(f, {s.pose_i, s.pose_j, s.ext_l, s.inverse_depth}).norm(), 1e-9);
-    perturb(rng, {&s.pose_i, &s.pose_j, &s.ext_l}, s.inverse_depth);
-    const StereoReprojectionFactor free(s.anchor, s.left_j, s.right_j, kInfo, kInfo);
-    const Eigen::VectorXd r = testing::evaluateResidual(f, {s.pose_i, s.pose_j, s.ext_l, s.inverse_depth});
-    EXPECT_GT(r.norm(), 1.0);
-    EXPECT_LT((r - testing::evaluateResidual(
-                       free, {s.pose_i, s.pose_j, s.ext_l, rigRight(s.ext_l, T_cl_cr), s.inverse_depth}))
-                  .norm(),
-              1e-9);
-    testing::expectJacobiansMatchNumeric(f, {s.pose_i, s.pose_j, s.ext_l, s.inverse_depth}, {&m, &m, &m, nullptr});
-  }
-}
-
-TEST(RigidAnchorStereoFactor, IsTheAnchorFactorWithTheRigsRightCameraAndMatchesNumericJacobians) {
-  std::mt19937 rng(18);
-  for (int trial = 0; trial < 5; ++trial) {
-    Scene s = makeScene(rng);
-    const Pose T_cl_cr = stereoCalibration(s);
-    const RigidAnchorStereoFactor f(s.anchor, s.right_i, kInfo, T_cl_cr);
-    EXPECT_LT(testing::evaluateResidual(f, {s.inverse_depth}).norm(), 1e-9);
-    s.inverse_depth[0] *= 1.1;
-    const AnchorStereoFactor free(s.anchor, s.right_i, kInfo);
-    const Eigen::VectorXd r = testing::evaluateResidual(f, {s.inverse_depth});
-    EXPECT_GT(r.norm(), 0.1);
-    EXPECT_LT((r - testing::evaluateResidual(free, {s.ext_l, rigRight(s.ext_l, T_cl_cr), s.inverse_depth})).norm(),
-              1e-9);
-    testing::expectJacobiansMatchNumeric(f, {s.inverse_depth}, {nullptr});
-  }
-}
-
-TEST(RigidRightExtrinsicJacobian, MatchesNumericDifferentiationOfTheRig) {
-  std::mt19937 rng(19);
-  const PoseManifold m;
-  const Scene s = makeScene(rng);
-  const Pose T_cl_cr = stereoCalibration(s);
-  const Mat6 J = rigidRightExtrinsicJacobian(s.T_bl.linear(), T_cl_cr);
-  const Block right = rigRight(s.ext_l, T_cl_cr);
-  const double h = 1e-6;
-  for (int c = 0; c < 6; ++c) {
-    Vec6 d = Vec6::Zero();
-    Block plus(7), minus(7);
-    d[c] = h;
-    m.Plus(s.ext_l.data(), d.data(), plus.data());
-    d[c] = -h;
-    m.Plus(s.ext_l.data(), d.data(), minus.data());
-    Vec6 up, down;
-    m.Minus(rigRight(plus, T_cl_cr).data(), right.data(), up.data());
-    m.Minus(rigRight(minus, T_cl_cr).data(), right.data(), down.data());
-    EXPECT_LT(((up - down) / (2 * h) - J.col(c)).norm(), 1e-7) << "column " << c;
+    EXPECT_LT(testing::evaluateResidual(f, {s.stereo, s.inverse_depth}).norm(), 1e-9);
+    perturb(rng, {&s.stereo}, s.inverse_depth);
+    testing::expectJacobiansMatchNumeric(f, {s.stereo, s.inverse_depth}, {&m, nullptr});
   }
 }
 
@@ -202,8 +162,7 @@ TEST(StereoReprojectionFactor, PointBehindTheCameraContributesNothing) {
   Scene s = makeScene(rng);
   const StereoReprojectionFactor f(s.anchor, s.left_j, s.right_j, kInfo, kInfo);
   Block negative = {-s.inverse_depth[0]};
-  std::vector<const double*> params = {s.pose_i.data(), s.pose_j.data(), s.ext_l.data(), s.ext_r.data(),
-                                       negative.data()};
+  std::vector<const double*> params = {s.cam_i.data(), s.cam_j.data(), s.stereo.data(), negative.data()};
   double r[4] = {1, 1, 1, 1};
   std::vector<std::vector<double>> J;
   std::vector<double*> J_ptr;
@@ -223,23 +182,23 @@ TEST(VisualObservation, AddsTheFittingFactorWithHuberLossAndRecoversDepth) {
   Scene s = makeScene(rng);
   const double truth = s.inverse_depth[0];
   ceres::Problem problem;
-  for (Block* b : {&s.pose_i, &s.pose_j, &s.ext_l, &s.ext_r}) {
+  for (Block* b : {&s.cam_i, &s.cam_j, &s.stereo}) {
     problem.AddParameterBlock(b->data(), 7, new PoseManifold);
     problem.SetParameterBlockConstant(b->data());
   }
   VisualFactorOptions options;
   options.left_focal = options.right_focal = Vec2(458.0, 457.0);
   const ceres::ResidualBlockId anchor = addVisualObservation(problem, s.anchor, {s.anchor, s.right_i}, true,
-                                                             s.pose_i.data(), nullptr, s.ext_l.data(), s.ext_r.data(),
+                                                             s.cam_i.data(), nullptr, s.stereo.data(),
                                                              s.inverse_depth.data(), options);
   const ceres::ResidualBlockId stereo = addVisualObservation(problem, s.anchor, {s.left_j, s.right_j}, false,
-                                                             s.pose_i.data(), s.pose_j.data(), s.ext_l.data(),
-                                                             s.ext_r.data(), s.inverse_depth.data(), options);
+                                                             s.cam_i.data(), s.cam_j.data(), s.stereo.data(),
+                                                             s.inverse_depth.data(), options);
   const ceres::ResidualBlockId mono = addVisualObservation(problem, s.anchor, {s.left_j, std::nullopt}, false,
-                                                           s.pose_i.data(), s.pose_j.data(), s.ext_l.data(),
-                                                           s.ext_r.data(), s.inverse_depth.data(), options);
-  EXPECT_EQ(addVisualObservation(problem, s.anchor, {s.anchor, std::nullopt}, true, s.pose_i.data(), nullptr,
-                                 s.ext_l.data(), s.ext_r.data(), s.inverse_depth.data(), options),
+                                                           s.cam_i.data(), s.cam_j.data(), s.stereo.data(),
+                                                           s.inverse_depth.data(), options);
+  EXPECT_EQ(addVisualObservation(problem, s.anchor, {s.anchor, std::nullopt}, true, s.cam_i.data(), nullptr,
+                                 s.stereo.data(), s.inverse_depth.data(), options),
             nullptr);
   ASSERT_NE(anchor, nullptr);
   EXPECT_EQ(problem.GetCostFunctionForResidualBlock(stereo)->num_residuals(), 4);

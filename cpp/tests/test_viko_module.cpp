@@ -299,7 +299,7 @@ RigRun runWithCameraExtrinsics(bool estimate_stereo_extrinsic) {
     const std::vector<int> idx = windowStateIndices(2);
     const std::vector<int> cam0(idx.end() - 12, idx.end() - 6), cam1(idx.end() - 6, idx.end());
     const Eigen::MatrixXd C = selectBlock(r.covariance, cam0, cam0);
-    const Mat6 J = rigidRightExtrinsicJacobian(r.state.T_imu_cam0.R, T_cl_cr);
+    const Mat6 J = composeJacobianLeft(r.state.T_imu_cam0, T_cl_cr);
     const double gap = std::max((selectBlock(r.covariance, cam0, cam1) - C * J.transpose()).norm(),
                                 (selectBlock(r.covariance, cam1, cam1) - J * C * J.transpose()).norm());
     out.max_covariance_gap = std::max(out.max_covariance_gap, gap / C.norm());

@@ -54,11 +54,10 @@ double DepthConsistencyFactor::cost(const Vec3& point_world) const {
 }
 
 bool DepthConsistencyFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
-  const PoseBlock Ti(parameters[0]), ext(parameters[1]);
-  const double lambda = parameters[2][0];
+  const PoseBlock Ti(parameters[0]);
+  const double lambda = parameters[1][0];
   const Vec3 p_c = anchor_ / lambda;
-  const Vec3 p_b = ext.R * p_c + ext.p;
-  const Vec3 z = Ti.R * p_b + Ti.p - mean_;
+  const Vec3 z = Ti.R * p_c + Ti.p - mean_;
   const Vec3 y = sqrt_information_t_ * z;
   const double m = y.squaredNorm();
   const double scale = weight_ * (-constants_.a1);
@@ -68,8 +67,8 @@ bool DepthConsistencyFactor::Evaluate(double const* const* parameters, double* r
   r = s * y;
   if (jacobians == nullptr) return true;
   if (s <= 0.0) {  // weight 0: the factor is inert
-    for (int k = 0; k < 3; ++k) {
-      if (jacobians[k] != nullptr) Eigen::Map<Eigen::VectorXd>(jacobians[k], 3 * (k < 2 ? 7 : 1)).setZero();
+    for (int k = 0; k < 2; ++k) {
+      if (jacobians[k] != nullptr) Eigen::Map<Eigen::VectorXd>(jacobians[k], 3 * (k == 0 ? 7 : 1)).setZero();
     }
     return true;
   }
@@ -77,19 +76,13 @@ bool DepthConsistencyFactor::Evaluate(double const* const* parameters, double* r
   const Mat3 dr_dz = (s * Mat3::Identity() + 2.0 * ds * y * y.transpose()) * sqrt_information_t_;
   if (jacobians[0] != nullptr) {
     Eigen::Matrix<double, 3, 6> J;
-    J << dr_dz, -dr_dz * Ti.R * so3::hat(p_b);
+    J << dr_dz, -dr_dz * Ti.R * so3::hat(p_c);
     Eigen::Map<Eigen::Matrix<double, 3, 7, Eigen::RowMajor>> J0(jacobians[0]);
     J0 = liftPoseJacobian<3>(J, Ti.q);
   }
   if (jacobians[1] != nullptr) {
-    Eigen::Matrix<double, 3, 6> J;
-    J << dr_dz * Ti.R, -dr_dz * Ti.R * ext.R * so3::hat(p_c);
-    Eigen::Map<Eigen::Matrix<double, 3, 7, Eigen::RowMajor>> J1(jacobians[1]);
-    J1 = liftPoseJacobian<3>(J, ext.q);
-  }
-  if (jacobians[2] != nullptr) {
-    Eigen::Map<Vec3> J2(jacobians[2]);
-    J2 = -dr_dz * Ti.R * ext.R * anchor_ / (lambda * lambda);
+    Eigen::Map<Vec3> J1(jacobians[1]);
+    J1 = -dr_dz * Ti.R * anchor_ / (lambda * lambda);
   }
   return true;
 }

@@ -3,9 +3,10 @@
 // cell (μ, Ω) of the LiDAR points in its superpixel (vision/superpixel_depth.hpp).
 //
 // Frame: the cell lives in the world frame (built from LIKO's registered scans), so
-//   z = R_i (R_bl u/λ + t_bl) + p_i − μ,
-// which ties the anchor pose T_w_bi, the left extrinsic T_b_cl and λ to the LiDAR map; the
-// paper's z = f/λ − μ is this with the anchor frame's transform written out.
+//   z = R_i u/λ + p_i − μ,
+// with T_w_cl (R_i, p_i) the anchor frame's left camera pose (the window's block), which ties
+// that pose and λ to the LiDAR map; the paper's z = f/λ − μ is this with the anchor camera's
+// transform written out.
 //
 // Eq. 15 is Magnusson's NDT score s(z) = −a1·exp(−a2/2·zᵀΩ⁻¹z), which is largest at z = 0
 // (a1 < 0): taken literally as a least-squares residual it would push features away from μ.
@@ -35,8 +36,8 @@ struct DepthConsistencyOptions {
   double weight = 0.05;  ///< w_co of eq. 13 (the paper's value)
 };
 
-/// Residual 3, blocks: anchor pose T_w_bi (7), left extrinsic T_b_cl (7), λ (1).
-class DepthConsistencyFactor final : public ceres::SizedCostFunction<3, 7, 7, 1> {
+/// Residual 3, blocks: the anchor's left camera pose T_w_cl (7), λ (1).
+class DepthConsistencyFactor final : public ceres::SizedCostFunction<3, 7, 1> {
  public:
   DepthConsistencyFactor(const Eigen::Vector2d& anchor, const Vec3& ndt_mean, const Mat3& ndt_information,
                          const DepthConsistencyOptions& options = {});

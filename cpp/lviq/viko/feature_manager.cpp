@@ -10,10 +10,6 @@
 namespace lviq {
 namespace {
 
-Pose readPose(const double* block) {
-  const PoseBlock b(block);
-  return {b.R, b.p};
-}
 
 Eigen::Isometry3d isometry(const Pose& T) {
   Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
@@ -26,17 +22,19 @@ Vec3 bearing(const Vec2& xy) { return Vec3(xy.x(), xy.y(), 1.0); }
 
 }  // namespace
 
-FeatureManager::FeatureManager(const FeatureManagerConfig& config, double* T_b_cl, double* T_b_cr)
-    : config_(config), T_b_cl_(T_b_cl), T_b_cr_(T_b_cr) {}
+FeatureManager::FeatureManager(const FeatureManagerConfig& config, double* T_cl_cr)
+    : config_(config), T_cl_cr_(T_cl_cr) {}
 
-Pose FeatureManager::leftExtrinsic() const { return readPose(T_b_cl_); }
-Pose FeatureManager::rightExtrinsic() const {
-  return config_.rigid_stereo ? leftExtrinsic() * *config_.rigid_stereo : readPose(T_b_cr_);
+Pose FeatureManager::cameraPose(const SlidingWindow& window, long frame) {
+  return readPose(window.frameById(frame).pose.data());
 }
 
 FeatureFrameStats FeatureManager::addFrame(SlidingWindow& window, long frame, const StereoFrameTracks& tracks) {
+  if (window.cameraExtrinsic() == nullptr) {
+    throw std::invalid_argument("FeatureManager: the window's frames must store camera poses (setCameraFrame)");
+  }
   FeatureFrameStats stats;
-  const Eigen::Isometry3d T_l_r = isometry(leftExtrinsic().inverse() * rightExtrinsic());
+  const Eigen::Isometry3d T_l_r = isometry(readPose(T_cl_cr_));
   for (size_t k = 0; k < tracks.size(); ++k) {
     const int64_t id = tracks.ids[k];
     if (rejected_.count(id)) continue;
@@ -101,27 +99,17 @@ void FeatureManager::addObservationFactor(SlidingWindow& window, Feature& f, lon
   auto loss = std::make_shared<ceres::HuberLoss>(o.huber_delta);
   double* pose_i = window.frameById(f.anchor).pose.data();
   WindowFactor w;
-  const std::optional<Pose>& rig = config_.rigid_stereo;
   if (frame == f.anchor) {
     if (!obs.right) return;  // the anchor's left ray is the parametrisation itself
-    if (rig) {
-      w = {std::make_shared<RigidAnchorStereoFactor>(f.anchor_left, *obs.right, info_r, *rig), loss, {f.inverse_depth}};
-    } else {
-      w = {std::make_shared<AnchorStereoFactor>(f.anchor_left, *obs.right, info_r), loss,
-           {T_b_cl_, T_b_cr_, f.inverse_depth}};
-    }
+    w = {std::make_shared<AnchorStereoFactor>(f.anchor_left, *obs.right, info_r), loss, {T_cl_cr_, f.inverse_depth}};
   } else {
     double* pose_j = window.frameById(frame).pose.data();
-    if (obs.right && rig) {
-      w = {std::make_shared<RigidStereoReprojectionFactor>(f.anchor_left, obs.left, *obs.right, info_l, info_r, *rig),
-           loss,
-           {pose_i, pose_j, T_b_cl_, f.inverse_depth}};
-    } else if (obs.right) {
+    if (obs.right) {
       w = {std::make_shared<StereoReprojectionFactor>(f.anchor_left, obs.left, *obs.right, info_l, info_r), loss,
-           {pose_i, pose_j, T_b_cl_, T_b_cr_, f.inverse_depth}};
+           {pose_i, pose_j, T_cl_cr_, f.inverse_depth}};
     } else {
       w = {std::make_shared<MonoReprojectionFactor>(f.anchor_left, obs.left, info_l), loss,
-           {pose_i, pose_j, T_b_cl_, f.inverse_depth}};
+           {pose_i, pose_j, f.inverse_depth}};
     }
   }
   window.addFactor(w.cost, w.loss, w.blocks);
@@ -136,7 +124,7 @@ void FeatureManager::addFeatureFactor(SlidingWindow& window, int64_t track, long
 }
 
 Vec3 FeatureManager::pointWorld(const SlidingWindow& window, const Feature& f) const {
-  return pointWorld(readPose(window.frameById(f.anchor).pose.data()) * leftExtrinsic(), f);
+  return pointWorld(cameraPose(window, f.anchor), f);
 }
 
 Vec3 FeatureManager::pointWorld(const Pose& T_w_anchor_cl, const Feature& f) {
@@ -174,7 +162,7 @@ int FeatureManager::numConstraining(long frame) const {
 }
 
 int FeatureManager::removeOutliers(SlidingWindow& window) {
-  const Pose T_b_cl = leftExtrinsic(), T_b_cr = rightExtrinsic();
+  const Pose T_cl_cr = readPose(T_cl_cr_);
   const auto& o = config_.factor;
   auto pixelError = [](const Vec2& focal, const Vec2& obs, const Vec3& p) -> double {
     if (p.z() <= 1e-6) return INFINITY;
@@ -189,8 +177,8 @@ int FeatureManager::removeOutliers(SlidingWindow& window) {
   std::vector<FrameCameras> cameras;
   for (int k = 0; k < window.numFrames(); ++k) {
     const auto& frame = window.frame(k);
-    const Pose T_w_b = readPose(frame.pose.data());
-    cameras.push_back({frame.id, (T_w_b * T_b_cl).inverse(), (T_w_b * T_b_cr).inverse(), T_w_b * T_b_cl});
+    const Pose T_w_cl = readPose(frame.pose.data());
+    cameras.push_back({frame.id, T_w_cl.inverse(), (T_w_cl * T_cl_cr).inverse(), T_w_cl});
   }
   auto camerasOf = [&](long id) -> const FrameCameras& {
     for (const auto& c : cameras) {
@@ -251,7 +239,6 @@ void FeatureManager::dropSecondNewest(SlidingWindow& window) {
 }
 
 void FeatureManager::reanchor(SlidingWindow& window, const std::map<int64_t, Vec3>& points) {
-  const Pose T_b_cl = leftExtrinsic();
   for (const auto& [id, p_w] : points) {
     Feature& f = features_.at(id);
     f.factors.clear();  // the window took every factor on the old λ
@@ -260,7 +247,7 @@ void FeatureManager::reanchor(SlidingWindow& window, const std::map<int64_t, Vec
     if (!f.observations.empty()) {
       const long anchor = f.observations.begin()->first;  // ids grow with time: the earliest
       const StereoObservation& obs = f.observations.begin()->second;
-      const Vec3 p_c = (readPose(window.frameById(anchor).pose.data()) * T_b_cl).inverse() * p_w;
+      const Vec3 p_c = cameraPose(window, anchor).inverse() * p_w;
       const bool constrained = obs.right || f.observations.size() >= 2;
       if (constrained && p_c.z() > config_.triangulation.min_depth) {
         f.anchor = anchor;

@@ -42,9 +42,6 @@ struct FeatureManagerConfig {
   double max_reprojection_error = 3.0;  ///< px (left or right image): larger after a solve = outlier
   /// Window frames that must have observed a feature before it enters the window (1: at once).
   int min_observations = 1;
-  /// The stereo pair held rigid: the right camera is T_b_cl·T_cl_cr with this T_cl_cr, and the
-  /// Rigid* factors take the left extrinsic alone (T_b_cr is then not read). Unset: both blocks.
-  std::optional<Pose> rigid_stereo;
 };
 
 /// A factor added to the window, as the manager remembers it.
@@ -62,9 +59,9 @@ struct FeatureFrameStats {
 
 class FeatureManager {
  public:
-  /// T_b_cl, T_b_cr: the window's extrinsic blocks (7: p, q xyzw), read for triangulation and
-  /// re-anchoring; they must outlive the manager (T_b_cr is not read with `rigid_stereo`).
-  FeatureManager(const FeatureManagerConfig& config, double* T_b_cl, double* T_b_cr);
+  /// T_cl_cr: the window's stereo extrinsic block (7: p, q xyzw), read for triangulation and
+  /// the outlier gate; it must outlive the manager.
+  FeatureManager(const FeatureManagerConfig& config, double* T_cl_cr);
 
   /// Records the tracks of window frame `frame` (just added to the window) and adds their
   /// factors: new stereo tracks become features anchored here, known ones get an observation.
@@ -127,18 +124,15 @@ class FeatureManager {
   Vec3 pointWorld(const SlidingWindow& window, const Feature& f) const;
   // The same with the anchor frame's left camera pose T_w_cl given.
   static Vec3 pointWorld(const Pose& T_w_anchor_cl, const Feature& f);
+  static Pose cameraPose(const SlidingWindow& window, long frame);
   /// Adds the reprojection factor of observation `frame` of `f`.
   void addObservationFactor(SlidingWindow& window, Feature& f, long frame);
   /// Re-anchors features whose λ the window removed, from their world points.
   void reanchor(SlidingWindow& window, const std::map<int64_t, Vec3>& points);
   /// Forgets frame `frame`'s observations and factors (the window dropped them).
   void forgetFrame(long frame);
-  Pose leftExtrinsic() const;
-  Pose rightExtrinsic() const;
-
   FeatureManagerConfig config_;
-  double* T_b_cl_;
-  double* T_b_cr_;
+  double* T_cl_cr_;
   std::map<int64_t, Feature> features_;  ///< by tracker id
   std::set<int64_t> rejected_;           ///< outliers, never taken back
   long next_key_ = 0;

@@ -117,15 +117,16 @@ WindowFactor FootFactorManager::makeFactor(SlidingWindow& window, Link& link) co
   const auto& fi = window.frameById(link.i);
   const auto& fj = window.frameById(link.j);
   const Eigen::Map<const Eigen::Matrix<double, 9, 1>> sb(fi.speed_bias.data());
-  const PoseBlock bi(fi.pose.data()), bj(fj.pose.data());
   // The body velocity's error is the error of the estimate it was carried from: the factor
   // takes it whole (FootFactor), the preintegration's per-sample noise leaves it out.
   FootVelocityNoise noise = noise_;
   noise.body_velocity_cov = Mat3::Zero();
   const FootPreintegration pre = preintegrateFoot(leg, link.samples, sb.segment<3>(6), noise);
   auto cost = std::make_shared<FootFactor>(pre, leg.evaluate(link.q_i), leg.evaluate(link.q_j), noise_.joint_angle,
-                                           Pose(bi.R, bi.p), Pose(bj.R, bj.p), link.body_velocity_cov);
-  return {cost, nullptr, {const_cast<double*>(fi.pose.data()), const_cast<double*>(fj.pose.data())}};
+                                           window.bodyPose(fi), window.bodyPose(fj), link.body_velocity_cov);
+  ComposedFactor on_window =
+      window.bodyFrameFactor(cost, {const_cast<double*>(fi.pose.data()), const_cast<double*>(fj.pose.data())});
+  return {std::move(on_window.cost), nullptr, std::move(on_window.stored)};
 }
 
 int FootFactorManager::addInterval(SlidingWindow& window, long i, long j, const std::function<Vec3(double)>& gyro,

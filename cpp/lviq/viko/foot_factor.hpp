@@ -4,7 +4,8 @@
 // times, Ψ = R Φ(q), s = p + R f(q) (docs/foot_preintegration.md §2), so the factor needs no
 // extra window blocks; the joint-angle noise at i and j is added to the preintegration's
 // covariance through the same kinematics. Residual r_νp, 3, whitened; blocks: pose_i, pose_j
-// (7, PoseManifold). With the foot states eliminated, r_νR = Log(ΔΨᵀ Φ_iᵀ R_iᵀ R_j Φ_j) would
+// (7, PoseManifold), body poses (the manager puts it on a camera-frame window's blocks with
+// SlidingWindow::bodyFrameFactor). With the foot states eliminated, r_νR = Log(ΔΨᵀ Φ_iᵀ R_iᵀ R_j Φ_j) would
 // restate the gyroscope integration that the IMU factor already holds (with its bias estimated),
 // so only the position part, the leg odometry, enters. The preintegration's linearisation
 // point θ = (b_g, δv) is held (no first-order correction): a caller whose bias moves

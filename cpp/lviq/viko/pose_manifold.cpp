@@ -13,6 +13,11 @@ Eigen::Matrix<double, 4, 3> quaternionPlusJacobian(const Quat& q) {
 PoseBlock::PoseBlock(const double* x)
     : p(x[0], x[1], x[2]), q(Eigen::Map<const Eigen::Quaterniond>(x + 3).normalized()), R(q.toRotationMatrix()) {}
 
+Pose readPose(const double* x) {
+  const PoseBlock b(x);
+  return {b.R, b.p};
+}
+
 void storePose(const Vec3& p, const Mat3& R, double* x) {
   Eigen::Map<Eigen::Vector3d> position(x);
   Eigen::Map<Eigen::Quaterniond> rotation(x + 3);

@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <ceres/manifold.h>
 
+#include "lviq/math/se3.hpp"
 #include "lviq/math/so3.hpp"
 
 namespace lviq {
@@ -48,6 +49,9 @@ struct PoseBlock {
   Quat q;  ///< normalized
   Mat3 R;
 };
+
+/// A stored pose as a Pose (R, t).
+Pose readPose(const double* x);
 
 /// Stores (p, R) into a 7-vector.
 void storePose(const Vec3& p, const Mat3& R, double* x);

@@ -18,6 +18,46 @@ SlidingWindow::SlidingWindow(const SlidingWindowConfig& config)
   if (config.size < 2) throw std::invalid_argument("SlidingWindow: the window needs at least 2 frames");
 }
 
+void SlidingWindow::setCameraFrame(double* T_b_c) {
+  if (!frames_.empty()) throw std::logic_error("SlidingWindow::setCameraFrame: the window already has frames");
+  if (externals_.count(T_b_c) == 0 || externals_.at(T_b_c).size != 7) {
+    throw std::invalid_argument("SlidingWindow::setCameraFrame: the extrinsic must be an external pose block");
+  }
+  T_b_c_ = T_b_c;
+}
+
+Pose SlidingWindow::bodyPose(const Frame& frame) const {
+  const PoseBlock stored(frame.pose.data());
+  const Pose T(stored.R, stored.p);
+  if (T_b_c_ == nullptr) return T;
+  const PoseBlock ext(T_b_c_);
+  return T * Pose(ext.R, ext.p).inverse();
+}
+
+FactorBlock SlidingWindow::bodyPoseBlock(const Frame& frame) const {
+  double* pose = const_cast<double*>(frame.pose.data());
+  if (T_b_c_ == nullptr) return pose;
+  return ComposedPose{pose, T_b_c_, true};
+}
+
+ComposedFactor SlidingWindow::bodyFrameFactor(std::shared_ptr<ceres::CostFunction> cost,
+                                              const std::vector<double*>& blocks) const {
+  if (T_b_c_ == nullptr) return {std::move(cost), blocks};
+  std::vector<FactorBlock> composed;
+  for (double* b : blocks) {
+    const auto it = std::find_if(frames_.begin(), frames_.end(), [&](const auto& f) { return f->pose.data() == b; });
+    composed.push_back(it == frames_.end() ? FactorBlock(b) : bodyPoseBlock(**it));
+  }
+  return composePoseBlocks(std::move(cost), composed);
+}
+
+ComposedFactor SlidingWindow::imuFactor(int index) const {
+  Frame& prev = *frames_.at(index - 1);
+  Frame& cur = *frames_.at(index);
+  return bodyFrameFactor(std::make_shared<ImuFactor>(cur.imu, config_.gravity),
+                         {prev.pose.data(), prev.speed_bias.data(), cur.pose.data(), cur.speed_bias.data()});
+}
+
 long SlidingWindow::addFrame(double t, const Vec3& p, const Mat3& R, const Vec9& speed_bias,
                              std::shared_ptr<ImuPreintegration> imu) {
   if (numFrames() >= config_.size) throw std::invalid_argument("SlidingWindow::addFrame: the window is full");
@@ -30,7 +70,12 @@ long SlidingWindow::addFrame(double t, const Vec3& p, const Mat3& R, const Vec9&
   auto f = std::make_unique<Frame>();
   f->id = next_frame_id_++;
   f->t = t;
-  storePose(p, R, f->pose.data());
+  Pose T_w_stored(R, p);
+  if (T_b_c_ != nullptr) {
+    const PoseBlock ext(T_b_c_);
+    T_w_stored = T_w_stored * Pose(ext.R, ext.p);
+  }
+  storePose(T_w_stored.t, T_w_stored.R, f->pose.data());
   Eigen::Map<Vec9>(f->speed_bias.data()) = speed_bias;
   f->imu = frames_.empty() ? nullptr : std::move(imu);
   blocks_.insert(f->pose.data());
@@ -176,15 +221,12 @@ ceres::Solver::Summary SlidingWindow::solve(int max_iterations) {
     if (e.constant) problem.SetParameterBlockConstant(block);
   }
   // IMU factors about the current bias estimates (repropagated when they moved too far).
-  std::vector<std::unique_ptr<ImuFactor>> imu_factors;
+  std::vector<ComposedFactor> imu_factors;
   for (size_t k = 1; k < frames_.size(); ++k) {
-    Frame& prev = *frames_[k - 1];
-    Frame& cur = *frames_[k];
-    const Eigen::Map<const Vec9> sb(prev.speed_bias.data());
-    cur.imu->updateBias(sb.segment<3>(3), sb.segment<3>(6), config_.bias_repropagation_threshold);
-    imu_factors.push_back(std::make_unique<ImuFactor>(cur.imu, config_.gravity));
-    problem.AddResidualBlock(imu_factors.back().get(), nullptr, prev.pose.data(), prev.speed_bias.data(),
-                             cur.pose.data(), cur.speed_bias.data());
+    const Eigen::Map<const Vec9> sb(frames_[k - 1]->speed_bias.data());
+    frames_[k]->imu->updateBias(sb.segment<3>(3), sb.segment<3>(6), config_.bias_repropagation_threshold);
+    imu_factors.push_back(imuFactor(static_cast<int>(k)));
+    problem.AddResidualBlock(imu_factors.back().cost.get(), nullptr, imu_factors.back().stored);
   }
   std::unique_ptr<MarginalizationFactor> prior_factor;
   if (prior_) {
@@ -253,8 +295,8 @@ std::vector<long> SlidingWindow::marginalizeOldest() {
   std::vector<Factor> factors = takeFactorsTouching(dropped);
   const Eigen::Map<const Vec9> sb(oldest.speed_bias.data());
   next.imu->updateBias(sb.segment<3>(3), sb.segment<3>(6), config_.bias_repropagation_threshold);
-  factors.push_back({std::make_shared<ImuFactor>(next.imu, config_.gravity), nullptr,
-                     {oldest.pose.data(), oldest.speed_bias.data(), next.pose.data(), next.speed_bias.data()}});
+  ComposedFactor imu = imuFactor(1);
+  factors.push_back({std::move(imu.cost), nullptr, std::move(imu.stored)});
   marginalize(factors, dropped);
   blocks_.erase(oldest.pose.data());
   blocks_.erase(oldest.speed_bias.data());

@@ -7,6 +7,11 @@
 // Parameter blocks: pose (7: p, q xyzw, on PoseManifold), speed_bias (9: v, ba, bg), inverse
 // depth (1), and external blocks registered by the caller (e.g. camera extrinsics). Frames and
 // features live on the heap, so their block addresses stay valid while the window slides.
+//
+// The pose block is the body pose T_w_b, or with setCameraFrame(T_b_c) the camera's pose
+// T_w_c = T_w_b·T_b_c (VIKO: the left camera, so that the estimated T_b_c is in no visual
+// residual). The window's own IMU factors and bodyFrameFactor() then see T_w_b = T_w_c·T_b_c⁻¹
+// through ComposedPoseFactor; addFrame() and bodyPose() speak of the body pose either way.
 #include <ceres/ceres.h>
 
 #include <array>
@@ -17,6 +22,8 @@
 #include <unordered_set>
 #include <vector>
 
+#include "lviq/math/se3.hpp"
+#include "lviq/viko/composed_pose_factor.hpp"
 #include "lviq/viko/imu_preintegration.hpp"
 #include "lviq/viko/marginalization.hpp"
 
@@ -43,7 +50,7 @@ class SlidingWindow {
   struct Frame {
     long id = 0;
     double t = 0.0;
-    std::array<double, 7> pose{};        ///< p, q (x, y, z, w)
+    std::array<double, 7> pose{};        ///< p, q (x, y, z, w) of T_w_b, or of T_w_c (setCameraFrame)
     std::array<double, 9> speed_bias{};  ///< v, ba, bg
     /// IMU from the previous frame to this one (null for the first frame).
     std::shared_ptr<ImuPreintegration> imu;
@@ -52,12 +59,27 @@ class SlidingWindow {
 
   explicit SlidingWindow(const SlidingWindowConfig& config = {});
 
-  /// Appends a frame with an initial guess; `imu` must start at the previous frame's time and
+  /// Frames store the camera pose T_w_c = T_w_b·T_b_c of `T_b_c`, an external block already
+  /// added (addExternalBlock, PoseManifold). Throws std::logic_error once frames exist.
+  void setCameraFrame(double* T_b_c);
+  /// The camera extrinsic of setCameraFrame (null: frames store body poses).
+  double* cameraExtrinsic() const { return T_b_c_; }
+  /// A frame's body pose T_w_b (its pose block, or the camera's composed with T_b_c⁻¹).
+  Pose bodyPose(const Frame& frame) const;
+  /// The frame's body pose as a factor's parameter block (composePoseBlocks).
+  FactorBlock bodyPoseBlock(const Frame& frame) const;
+  /// A factor written on body poses (`blocks`: frame pose blocks and any others), on the
+  /// window's blocks: itself when frames store body poses, else a ComposedPoseFactor.
+  ComposedFactor bodyFrameFactor(std::shared_ptr<ceres::CostFunction> cost, const std::vector<double*>& blocks) const;
+  /// The IMU factor of frame `index` ≥ 1 (from the previous frame), on the window's blocks.
+  ComposedFactor imuFactor(int index) const;
+
+  /// Appends a frame with an initial guess of its body pose (p, R); `imu` must start at the previous frame's time and
   /// end at t (required unless the window is empty). Returns the frame id. Throws
   /// std::invalid_argument on a missing or mismatched preintegration or a full window.
   long addFrame(double t, const Vec3& p, const Mat3& R, const Vec9& speed_bias,
                 std::shared_ptr<ImuPreintegration> imu);
-  /// A Gaussian prior (15x15 information on δp, δθ, δv, δba, δbg) on a frame's current
+  /// A Gaussian prior (15x15 information on δp, δθ of its pose block, δv, δba, δbg) on a frame's current
   /// state (e.g. the first frame with the filter's covariance), added as a factor.
   FactorId addStatePrior(long frame, const Eigen::Matrix<double, 15, 15>& information);
 
@@ -129,6 +151,7 @@ class SlidingWindow {
 
   SlidingWindowConfig config_;
   std::shared_ptr<const ceres::Manifold> pose_manifold_;
+  double* T_b_c_ = nullptr;  ///< setCameraFrame's extrinsic (null: body poses)
   long next_frame_id_ = 0;
   FactorId next_factor_id_ = 0;
   std::deque<std::unique_ptr<Frame>> frames_;

@@ -1,16 +1,18 @@
 #pragma once
-// The visual factor r_c = [r_cl, r_cr] of eq. 14 with inverse-depth features: feature m is
-// anchored in the left camera of the first frame i that saw it, at P_cl,i = u_i / λ with u_i
-// its undistorted observation (x, y, 1) there. Its point in camera c of frame j is
-//   P_c,j = R_bcᵀ (R_jᵀ (R_i (R_bl P_cl,i + t_bl) + p_i − p_j) − t_bc),
-// and each residual is sqrt_info · (observation − π(P)) with π the pinhole projection on the
-// z = 1 plane (observations are undistorted by the camera model before they get here).
-// Parameter blocks: body poses T_w_b (7: p, q xyzw), the extrinsics T_b_cl and T_b_cr of eq. 1
-// (7 each), all on PoseManifold; the inverse depth λ (1). Jacobians are analytic.
-// With the stereo pair held rigid (`VikoConfig::estimate_stereo_extrinsic` off) the right camera
-// is T_b_cr = T_b_cl·T_cl_cr with T_cl_cr the calibration's, and the Rigid* factors below take the
-// left extrinsic alone: one camera block fewer on every feature, which is what the window's Schur
-// elimination pays for per feature (docs/viko.md "The stereo pair held rigid").
+// The visual factor r_c = [r_cl, r_cr] of eq. 14 with inverse-depth features, on the window's
+// camera-frame poses: feature m is anchored in the left camera of the first frame i that saw
+// it, at P_cl,i = u_i / λ with u_i its undistorted observation (x, y, 1) there. Its point in
+// the left camera of frame j and in that frame's right camera are
+//   P_cl,j = R_jᵀ (R_i P_cl,i + p_i − p_j),   P_cr,j = R_lrᵀ (P_cl,j − t_lr),
+// with T_w_cl (R, p) the left camera's pose of each frame and T_cl_cr the stereo extrinsic, and
+// each residual is sqrt_info · (observation − π(P)) with π the pinhole projection on the z = 1
+// plane (observations are undistorted by the camera model before they get here).
+// The body poses and the IMU-camera extrinsic T_b_cl of eq. 1 are the same state written
+// T_w_b = T_w_cl·T_b_cl⁻¹ (the IMU and leg factors see them so, composed_pose_factor.hpp), so the
+// estimated T_b_cl is in no visual residual: a left observation ties two frames and λ, a right
+// one T_cl_cr besides (docs/viko.md "The window in the camera's frame").
+// Parameter blocks: poses T_w_cl and T_cl_cr (7: p, q xyzw) on PoseManifold, λ (1). Jacobians
+// are analytic.
 #include <ceres/ceres.h>
 
 #include <optional>
@@ -22,9 +24,9 @@ namespace lviq {
 
 using Vec2 = Eigen::Vector2d;
 
-/// Frame j ≠ anchor i, both cameras: residual (r_cl, r_cr), 4. Blocks: pose_i, pose_j,
-/// T_b_cl, T_b_cr, λ.
-class StereoReprojectionFactor final : public ceres::SizedCostFunction<4, 7, 7, 7, 7, 1> {
+/// Frame j ≠ anchor i, both cameras: residual (r_cl, r_cr), 4. Blocks: T_w_cl of i and of j,
+/// T_cl_cr, λ.
+class StereoReprojectionFactor final : public ceres::SizedCostFunction<4, 7, 7, 7, 1> {
  public:
   StereoReprojectionFactor(const Vec2& anchor, const Vec2& left, const Vec2& right,
                            const Eigen::Matrix2d& sqrt_info_left, const Eigen::Matrix2d& sqrt_info_right);
@@ -36,9 +38,9 @@ class StereoReprojectionFactor final : public ceres::SizedCostFunction<4, 7, 7, 
   Eigen::Matrix2d sqrt_info_left_, sqrt_info_right_;
 };
 
-/// Frame j ≠ anchor i, left camera only (no stereo match): r_cl, 2. Blocks: pose_i, pose_j,
-/// T_b_cl, λ.
-class MonoReprojectionFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 1> {
+/// Frame j ≠ anchor i, left camera only (no stereo match): r_cl, 2. Blocks: T_w_cl of i and of
+/// j, λ.
+class MonoReprojectionFactor final : public ceres::SizedCostFunction<2, 7, 7, 1> {
  public:
   MonoReprojectionFactor(const Vec2& anchor, const Vec2& left, const Eigen::Matrix2d& sqrt_info_left);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
@@ -50,8 +52,8 @@ class MonoReprojectionFactor final : public ceres::SizedCostFunction<2, 7, 7, 7,
 };
 
 /// The anchor frame's own right observation: r_cr, 2 (its r_cl vanishes by construction).
-/// Blocks: T_b_cl, T_b_cr, λ.
-class AnchorStereoFactor final : public ceres::SizedCostFunction<2, 7, 7, 1> {
+/// Blocks: T_cl_cr, λ.
+class AnchorStereoFactor final : public ceres::SizedCostFunction<2, 7, 1> {
  public:
   AnchorStereoFactor(const Vec2& anchor, const Vec2& right, const Eigen::Matrix2d& sqrt_info_right);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
@@ -61,41 +63,6 @@ class AnchorStereoFactor final : public ceres::SizedCostFunction<2, 7, 7, 1> {
   Vec2 right_;
   Eigen::Matrix2d sqrt_info_right_;
 };
-
-/// StereoReprojectionFactor with T_b_cr = T_b_cl·T_cl_cr, T_cl_cr fixed: residual (r_cl, r_cr), 4.
-/// Blocks: pose_i, pose_j, T_b_cl, λ.
-class RigidStereoReprojectionFactor final : public ceres::SizedCostFunction<4, 7, 7, 7, 1> {
- public:
-  RigidStereoReprojectionFactor(const Vec2& anchor, const Vec2& left, const Vec2& right,
-                                const Eigen::Matrix2d& sqrt_info_left, const Eigen::Matrix2d& sqrt_info_right,
-                                const Pose& T_cl_cr);
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
-
- private:
-  Vec3 anchor_;
-  Vec2 left_, right_;
-  Eigen::Matrix2d sqrt_info_left_, sqrt_info_right_;
-  Pose T_cl_cr_;
-};
-
-/// AnchorStereoFactor with the pair rigid: the anchor's right observation depends on λ alone.
-/// Residual r_cr, 2. Block: λ.
-class RigidAnchorStereoFactor final : public ceres::SizedCostFunction<2, 1> {
- public:
-  RigidAnchorStereoFactor(const Vec2& anchor, const Vec2& right, const Eigen::Matrix2d& sqrt_info_right,
-                          const Pose& T_cl_cr);
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
-
- private:
-  Vec3 anchor_;
-  Vec2 right_;
-  Eigen::Matrix2d sqrt_info_right_;
-  Pose T_cl_cr_;
-};
-
-/// ∂(T_b_cr tangent)/∂(T_b_cl tangent) for T_b_cr = T_b_cl·T_cl_cr with T_cl_cr fixed, on the
-/// tangents (δt, δθ) of PoseManifold: [[I, −R_b_cl [t_cl_cr]×], [0, R_cl_crᵀ]].
-Mat6 rigidRightExtrinsicJacobian(const Mat3& R_b_cl, const Pose& T_cl_cr);
 
 struct VisualFactorOptions {
   double pixel_sigma = 1.5;  ///< px, observation noise
@@ -118,7 +85,6 @@ struct StereoObservation {
 /// factor. pose_j is ignored when in_anchor_frame. Returns nullptr when nothing was added.
 ceres::ResidualBlockId addVisualObservation(ceres::Problem& problem, const Vec2& anchor,
                                             const StereoObservation& observation, bool in_anchor_frame,
-                                            double* pose_i, double* pose_j, double* T_b_cl, double* T_b_cr,
-                                            double* inverse_depth, const VisualFactorOptions& options = {});
+                                            double* pose_i, double* pose_j, double* T_cl_cr, double* inverse_depth, const VisualFactorOptions& options = {});
 
 }  // namespace lviq

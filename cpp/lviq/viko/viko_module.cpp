@@ -19,10 +19,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-Pose readPose(const double* block) {
-  const PoseBlock b(block);
-  return {b.R, b.p};
-}
 
 ImuSample interpolate(const ImuSample& a, const ImuSample& b, double t) {
   const double s = (t - a.t) / (b.t - a.t);
@@ -118,9 +114,8 @@ std::shared_ptr<ImuPreintegration> VikoModule::preintegrate(double t0, double t1
 std::function<Vec3(double)> VikoModule::bodyVelocityFrom(const SlidingWindow::Frame& from, double t_end) const {
   // Strapdown from the frame's estimate (bias-corrected IMU, the window's gravity): the
   // velocity at each IMU sample time, in the body frame.
-  const PoseBlock pose(from.pose.data());
   const Eigen::Map<const Vec9> sb(from.speed_bias.data());
-  Mat3 R = pose.R;
+  Mat3 R = window_->bodyPose(from).R;
   Vec3 v = sb.head<3>();
   const Vec3 ba = sb.segment<3>(3), bg = sb.segment<3>(6), g = window_->config().gravity;
   std::vector<std::pair<double, Vec3>> table = {{from.t, R.transpose() * v}};
@@ -241,11 +236,11 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
     const double var = std::min(P_prior.diagonal().segment<6>(StateIndex::kRCam0).minCoeff(),
                                 P_prior.diagonal().segment<6>(StateIndex::kRCam1).minCoeff());
     extrinsics_free_ = config_.estimate_extrinsics && var > config_.min_extrinsic_variance;
-    T_cl_cr_.reset();
-    if (extrinsics_free_ && !config_.estimate_stereo_extrinsic) T_cl_cr_ = prior.T_imu_cam0.inverse() * prior.T_imu_cam1;
+    stereo_free_ = extrinsics_free_ && config_.estimate_stereo_extrinsic;
     auto manifold = std::make_shared<PoseManifold>();
     window_->addExternalBlock(T_b_cl_.data(), 7, manifold, !extrinsics_free_);
-    window_->addExternalBlock(T_b_cr_.data(), 7, manifold, estimatedCameras() < 2);
+    window_->addExternalBlock(T_cl_cr_.data(), 7, manifold, !stereo_free_);
+    window_->setCameraFrame(T_b_cl_.data());
     FeatureManagerConfig fc;
     fc.factor.pixel_sigma = config_.pixel_sigma;
     fc.factor.huber_delta = config_.huber_px / config_.pixel_sigma;
@@ -254,14 +249,15 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
     fc.triangulation = config_.triangulation;
     fc.max_reprojection_error = config_.max_reprojection_error;
     fc.min_observations = config_.min_feature_observations;
-    fc.rigid_stereo = T_cl_cr_;
-    features_ = std::make_unique<FeatureManager>(fc, T_b_cl_.data(), T_b_cr_.data());
+    features_ = std::make_unique<FeatureManager>(fc, T_cl_cr_.data());
   }
   // Held extrinsics follow the filter's; estimated ones are the window's own after its first
   // frame (the filter only holds the window's last result of them).
   if (window_->numFrames() == 0 || !extrinsics_free_) {
+    const Pose T_cl_cr = prior.T_imu_cam0.inverse() * prior.T_imu_cam1;
     storePose(prior.T_imu_cam0.t, prior.T_imu_cam0.R, T_b_cl_.data());
-    storePose(prior.T_imu_cam1.t, prior.T_imu_cam1.R, T_b_cr_.data());
+    storePose(T_cl_cr.t, T_cl_cr.R, T_cl_cr_.data());
+    updateRightExtrinsic();
   }
   Vec9 sb0;
   sb0 << prior.v, prior.ba, prior.bg;
@@ -317,7 +313,7 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
     h.solve_linear_ms += 1e3 * s.linear_solver_time_in_seconds;
   };
   ceres::Solver::Summary summary = window_->solve();
-  followRigidStereo();
+  updateRightExtrinsic();
   h.initial_cost = summary.initial_cost;
   account(summary);
   h.outliers_removed = features_->removeOutliers(*window_);
@@ -325,7 +321,7 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
       summary.IsSolutionUsable()) {
     // Polishing after dropping outliers: the solution has only moved by what they pulled.
     summary = window_->solve(config_.polish_iterations);
-    followRigidStereo();
+    updateRightExtrinsic();
     account(summary);
   }
   h.final_cost = summary.final_cost;
@@ -337,10 +333,10 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
   }
 
   // The solution must be consistent with the prior (χ² on the 15 motion blocks).
-  const PoseBlock pose(newest.pose.data());
+  const Pose pose = window_->bodyPose(newest);
   const Eigen::Map<const Vec9> sb(newest.speed_bias.data());
   Eigen::Matrix<double, 15, 1> d;
-  d << pose.p - prior.p, so3::Log(prior.R.transpose() * pose.R), sb.head<3>() - prior.v, sb.segment<3>(3) - prior.ba,
+  d << pose.t - prior.p, so3::Log(prior.R.transpose() * pose.R), sb.head<3>() - prior.v, sb.segment<3>(3) - prior.ba,
       sb.segment<3>(6) - prior.bg;
   h.prior_chi2 = d.dot(P_u.topLeftCorner<15, 15>().llt().solve(d));
   if (!(h.prior_chi2 <= config_.max_prior_chi2)) {
@@ -351,12 +347,12 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
   const auto tc = Clock::now();
   Eigen::MatrixXd C;
   const WindowFactors factors{window_.get(), features_.get(), feet_.get(), &filter_factors_, T_b_cl_.data(),
-                              T_b_cr_.data()};
+                              T_cl_cr_.data()};
   if (!newestFrameCovariance(factors, estimatedCameras(), &C)) return fail(result, "the window's information matrix is singular");
   h.covariance_ms = msSince(tc);
 
   State& x = result.state;
-  x.p = pose.p;
+  x.p = pose.t;
   x.R = pose.R;
   x.v = sb.head<3>();
   x.ba = sb.segment<3>(3);
@@ -365,19 +361,12 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
     x.T_imu_cam0 = readPose(T_b_cl_.data());
     x.T_imu_cam1 = readPose(T_b_cr_.data());
   }
-  if (T_cl_cr_) {
-    // The rig's right camera moves with the left: its covariance is the left's through the rig,
-    // and the filter learns both as one measurement.
-    const std::vector<int> both = windowStateIndices(2);
-    Eigen::MatrixXd E = Eigen::MatrixXd::Zero(27, 21);
-    E.topLeftCorner<21, 21>().setIdentity();
-    E.bottomRightCorner<6, 6>() = rigidRightExtrinsicJacobian(x.T_imu_cam0.R, *T_cl_cr_);
-    Eigen::MatrixXd P_both = selectBlock(P_prior, both, both);
-    P_both.diagonal().array() += config_.prior_variance_floor;
-    result.covariance = conditionedCovariance(P_prior, both, P_both, E * C * E.transpose());
-  } else {
-    result.covariance = conditionedCovariance(P_prior, idx, P_u, C);
-  }
+  // C is on the body pose and both cameras whenever an extrinsic is estimated (the rig's right
+  // camera through the left's): conditioned on the prior's blocks for those.
+  const std::vector<int> out = windowStateIndices(estimatedCameras() == 0 ? 0 : 2);
+  Eigen::MatrixXd P_out = selectBlock(P_prior, out, out);
+  P_out.diagonal().array() += config_.prior_variance_floor;
+  result.covariance = conditionedCovariance(P_prior, out, P_out, C);
   result.updated = true;
   result.in_window = true;
 
@@ -410,12 +399,22 @@ bool VikoModule::addFilterFactor(SlidingWindow::Frame& frame, const State& prior
     return false;
   }
   const Eigen::MatrixXd Y_f = llt.solve(I);
+  // The filter speaks of the body pose and T_b_cr: the prior is built on their values now
+  // (its linearisation point, copied) and evaluated on the window's blocks through them.
   auto manifold = std::make_shared<PoseManifold>();
-  std::vector<MarginalizationPrior::Block> blocks = {{frame.pose.data(), 7, 0, 0, manifold, {}},
+  std::array<double, 7> body{};
+  const Pose T_w_b = window_->bodyPose(frame);
+  storePose(T_w_b.t, T_w_b.R, body.data());
+  std::vector<MarginalizationPrior::Block> blocks = {{body.data(), 7, 0, 0, manifold, {}},
                                                      {frame.speed_bias.data(), 9, 0, 0, nullptr, {}}};
+  std::vector<FactorBlock> on_window = {window_->bodyPoseBlock(frame), frame.speed_bias.data()};
   if (extrinsics_free_) {
     blocks.push_back({T_b_cl_.data(), 7, 0, 0, manifold, {}});
-    if (!T_cl_cr_) blocks.push_back({T_b_cr_.data(), 7, 0, 0, manifold, {}});
+    on_window.push_back(T_b_cl_.data());
+    if (stereo_free_) {
+      blocks.push_back({T_b_cr_.data(), 7, 0, 0, manifold, {}});
+      on_window.push_back(ComposedPose{T_b_cl_.data(), T_cl_cr_.data(), false});
+    }
   }
   std::shared_ptr<MarginalizationPrior> q;
   if (window_->numFrames() == 1) {
@@ -446,15 +445,14 @@ bool VikoModule::addFilterFactor(SlidingWindow::Frame& frame, const State& prior
     q = quadraticFactor(blocks, Lambda, g, threshold);
     if (q->J0.rows() == 0) return false;
   }
-  auto cost = std::make_shared<MarginalizationFactor>(q);
-  window_->addFactor(cost, nullptr, q->addresses());
-  filter_factors_.push_back({cost, nullptr, q->addresses()});
+  const ComposedFactor factor = composePoseBlocks(std::make_shared<MarginalizationFactor>(q), on_window);
+  window_->addFactor(factor.cost, nullptr, factor.stored);
+  filter_factors_.push_back({factor.cost, nullptr, factor.stored});
   return true;
 }
 
-void VikoModule::followRigidStereo() {
-  if (!T_cl_cr_) return;
-  const Pose T_b_cr = readPose(T_b_cl_.data()) * *T_cl_cr_;
+void VikoModule::updateRightExtrinsic() {
+  const Pose T_b_cr = readPose(T_b_cl_.data()) * readPose(T_cl_cr_.data());
   storePose(T_b_cr.t, T_b_cr.R, T_b_cr_.data());
 }
 
@@ -513,7 +511,7 @@ int VikoModule::addDepthFactors(const StereoFrameTracks& tracks, const cv::Mat& 
     const auto anchor = features_->anchorOf(id);
     const NdtCell& ndt = map.cells[static_cast<size_t>(cell)];
     WindowFactor f{std::make_shared<DepthConsistencyFactor>(anchor->first, ndt.mean, ndt.information, options), nullptr,
-                   {window_->frameById(anchor->second).pose.data(), T_b_cl_.data(), features_->inverseDepthBlock(id)}};
+                   {window_->frameById(anchor->second).pose.data(), features_->inverseDepthBlock(id)}};
     features_->addFeatureFactor(*window_, id, anchor->second, std::move(f));
     ++added;
   }

@@ -63,9 +63,9 @@ struct VikoConfig {
   double ndt_c1 = 4.5, ndt_c2 = 0.55;   ///< eq. 16's constants (depth_consistency_factor.hpp)
   /// Estimate T_imu_cam0/cam1 in the window when the prior gives them a variance.
   bool estimate_extrinsics = true;
-  /// With estimate_extrinsics: T_cam0_cam1 estimated too (both cameras' blocks on every stereo
+  /// With estimate_extrinsics: T_cam0_cam1 estimated too (a block on every right-camera
   /// residual); false holds it at the prior's and moves the rig as one through T_imu_cam0
-  /// (the Rigid* factors; docs/viko.md "The stereo pair held rigid").
+  /// (docs/viko.md "The stereo pair held rigid").
   bool estimate_stereo_extrinsic = true;
   double min_extrinsic_variance = 1e-12;  ///< prior variance below which extrinsics stay constant
   double pixel_sigma = 1.5;             ///< px, observation noise
@@ -242,14 +242,15 @@ class VikoModule {
   std::unique_ptr<SlidingWindow> window_;
   std::unique_ptr<FeatureManager> features_;
   std::unique_ptr<FootFactorManager> feet_;
-  std::array<double, 7> T_b_cl_{}, T_b_cr_{};
-  bool extrinsics_free_ = false;
-  /// Set when the left extrinsic is estimated with the pair rigid: T_b_cr = T_b_cl·T_cl_cr.
-  std::optional<Pose> T_cl_cr_;
+  /// The window's extrinsic blocks (its frames store left-camera poses T_w_cl = T_w_b·T_b_cl),
+  /// and T_b_cr = T_b_cl·T_cl_cr, the right camera as the filter holds it (not a window block).
+  std::array<double, 7> T_b_cl_{}, T_cl_cr_{}, T_b_cr_{};
+  bool extrinsics_free_ = false;  ///< T_b_cl estimated
+  bool stereo_free_ = false;      ///< T_cl_cr estimated too (else the pair moves as one)
   /// Cameras whose extrinsic the window estimates (0, 1: the rig through cam0, 2).
-  int estimatedCameras() const { return extrinsics_free_ ? (T_cl_cr_ ? 1 : 2) : 0; }
-  /// After a solve with the pair rigid, the right camera's block follows the left's.
-  void followRigidStereo();
+  int estimatedCameras() const { return extrinsics_free_ ? (stereo_free_ ? 2 : 1) : 0; }
+  /// T_b_cr from the window's T_b_cl and T_cl_cr (after they moved).
+  void updateRightExtrinsic();
   std::vector<bool> keyframe_;  ///< per window frame, parallel to the window
   /// The filter's factors on the window's frames (for the covariance; the window owns them too).
   std::vector<WindowFactor> filter_factors_;

@@ -66,16 +66,13 @@ bool newestFrameCovariance(const WindowFactors& f, int cameras, Eigen::MatrixXd*
     system.addBlock(frame.speed_bias.data(), 9, nullptr, Kind::kDense);
   }
   system.addBlock(f.T_b_cl, 7, &manifold, cameras >= 1 ? Kind::kDense : Kind::kConstant);
-  system.addBlock(f.T_b_cr, 7, &manifold, cameras >= 2 ? Kind::kDense : Kind::kConstant);
+  system.addBlock(f.T_cl_cr, 7, &manifold, cameras >= 2 ? Kind::kDense : Kind::kConstant);
   for (double* l : f.features->inverseDepthBlocks()) system.addBlock(l, 1, nullptr, Kind::kDiagonal);
 
   auto add = [&](const WindowFactor& w) { system.addFactor(*w.cost, w.loss.get(), w.blocks.data()); };
   for (int k = 1; k < n; ++k) {
-    const SlidingWindow::Frame& prev = f.window->frame(k - 1);
-    const SlidingWindow::Frame& frame = f.window->frame(k);
-    const ImuFactor imu(frame.imu, f.window->config().gravity);
-    const double* blocks[] = {prev.pose.data(), prev.speed_bias.data(), frame.pose.data(), frame.speed_bias.data()};
-    system.addFactor(imu, nullptr, blocks);
+    const ComposedFactor imu = f.window->imuFactor(k);
+    system.addFactor(*imu.cost, nullptr, imu.stored.data());
   }
   if (const auto& prior = f.window->marginalizationPrior()) {
     const MarginalizationFactor factor(prior);
@@ -96,7 +93,21 @@ bool newestFrameCovariance(const WindowFactors& f, int cameras, Eigen::MatrixXd*
   const Eigen::MatrixXd L_mm = llt.matrixLLT().bottomRightCorner(m, m).triangularView<Eigen::Lower>();
   Eigen::MatrixXd L_inv = Eigen::MatrixXd::Identity(m, m);
   L_mm.triangularView<Eigen::Lower>().solveInPlace(L_inv);
-  *cov = L_inv.transpose() * L_inv;
+  const Eigen::MatrixXd C = L_inv.transpose() * L_inv;
+
+  // From the window's blocks to the filter's: T_w_b = T_w_cl·T_b_cl⁻¹, T_b_cr = T_b_cl·T_cl_cr.
+  const Pose T_w_cl = readPose(f.window->frame(n - 1).pose.data());
+  const Pose T_b_cl = readPose(f.T_b_cl), T_cl_cr = readPose(f.T_cl_cr);
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(cameras == 0 ? 15 : 27, m);
+  J.topLeftCorner<6, 6>() = composeJacobianLeft(T_w_cl, T_b_cl.inverse());
+  J.block<9, 9>(6, 6).setIdentity();
+  if (cameras >= 1) {
+    J.block<6, 6>(0, 15) = composeJacobianRight(T_w_cl) * inverseJacobian(T_b_cl);
+    J.block<6, 6>(15, 15).setIdentity();
+    J.block<6, 6>(21, 15) = composeJacobianLeft(T_b_cl, T_cl_cr);
+  }
+  if (cameras >= 2) J.block<6, 6>(21, 21) = composeJacobianRight(T_b_cl);
+  *cov = J * C * J.transpose();
   return cov->allFinite();
 }
 

@@ -19,14 +19,17 @@ struct WindowFactors {
   const FeatureManager* features = nullptr;
   const FootFactorManager* feet = nullptr;  ///< may be null (no legs)
   const std::vector<WindowFactor>* filter_factors = nullptr;
-  double* T_b_cl = nullptr;  ///< the extrinsics blocks (7 each)
-  double* T_b_cr = nullptr;
+  double* T_b_cl = nullptr;   ///< the extrinsic blocks (7 each): the left camera's
+  double* T_cl_cr = nullptr;  ///< and the stereo pair's
 };
 
-/// Covariance of the newest frame's (δp, δθ, δv, δba, δbg) [+ cam0 (δt, δθ) with `cameras` ≥ 1,
-/// + cam1 (δt, δθ) with 2; the others' extrinsics held]: J on the tangent spaces (robust losses
-/// applied), H = JᵀJ, the inverse depths eliminated by the Schur complement, the other frames
-/// by inversion. False when the system is singular.
+/// Covariance of the newest frame's body (δp, δθ), δv, δba, δbg [+ cam0 and cam1 (δt, δθ) when
+/// `cameras` ≥ 1], in the order of windowStateIndices(cameras == 0 ? 0 : 2). `cameras`: the
+/// extrinsics the window estimates, 0 none, 1 T_b_cl (the pair held rigid: cam1 moves with cam0),
+/// 2 T_b_cl and T_cl_cr. J on the tangent spaces (robust losses applied), H = JᵀJ, the inverse
+/// depths eliminated by the Schur complement, the other frames by inversion, and the window's
+/// blocks (T_w_cl, T_b_cl, T_cl_cr) carried to the filter's (T_w_b, T_b_cl, T_b_cr) by their
+/// Jacobian. False when the system is singular.
 bool newestFrameCovariance(const WindowFactors& factors, int cameras, Eigen::MatrixXd* cov);
 
 /// The window's tangent order of the newest frame (above) as indices of the 35-dim state.
