@@ -107,8 +107,6 @@ void bindConfig(py::module_& m) {
              "solver iterations after the outlier gate (0: none)");
   field<int>(cls, "viko_polish_min_outliers", N([](Config& c) -> int& { return c.viko.polish_min_outliers; }),
              "features the outlier gate must remove for the polish to run");
-  field<bool>(cls, "viko_background_slide", B([](Config& c) -> bool& { return c.viko.background_slide; }),
-              "the window's slide runs beside the filter's next steps (false: inside the update; the same numbers)");
   field<double>(cls, "viko_function_tolerance", D([](Config& c) -> double& { return c.viko.function_tolerance; }),
                 "a solve stops when an iteration lowers the cost by less than this fraction");
   field<int>(cls, "viko_min_feature_observations", N([](Config& c) -> int& { return c.viko.min_feature_observations; }),

@@ -46,7 +46,6 @@ py::dict healthDict(const VikoHealth& h) {
   d["solve_jacobian_ms"] = h.solve_jacobian_ms;
   d["solve_linear_ms"] = h.solve_linear_ms;
   d["slide_ms"] = h.slide_ms;
-  d["slide_wait_ms"] = h.slide_wait_ms;
   return d;
 }
 
@@ -76,7 +75,6 @@ void bindVikoModule(py::module_& m) {
       .def_readwrite("max_iterations", &VikoConfig::max_iterations)
       .def_readwrite("polish_iterations", &VikoConfig::polish_iterations)
       .def_readwrite("polish_min_outliers", &VikoConfig::polish_min_outliers)
-      .def_readwrite("background_slide", &VikoConfig::background_slide)
       .def_readwrite("max_solver_time", &VikoConfig::max_solver_time)
       .def_readwrite("min_features", &VikoConfig::min_features)
       .def_readwrite("min_feature_observations", &VikoConfig::min_feature_observations)

@@ -216,22 +216,6 @@ TEST(VikoModule, TheSameInputGivesTheSameResult) {
   EXPECT_EQ(a.updates, b.updates);
 }
 
-// The slide run beside the caller (background_slide, the default) is the slide run inside the
-// update: the same states bit for bit over a window that slid ten times.
-TEST(VikoModule, TheBackgroundSlideGivesTheResultOfTheSlideInside) {
-  VikoConfig inside;
-  inside.background_slide = false;
-  const SceneRun a = runScene(VikoConfig{}, 2.0, true, false);
-  const SceneRun b = runScene(inside, 2.0, true, false);
-  EXPECT_GE(a.updates, 15);  // the window slid: it holds 10 frames
-  EXPECT_EQ(a.updates, b.updates);
-  EXPECT_EQ(a.last.p, b.last.p);
-  EXPECT_EQ(a.last.R, b.last.R);
-  EXPECT_EQ(a.last.v, b.last.v);
-  EXPECT_EQ(a.last.ba, b.last.ba);
-  EXPECT_EQ(a.last.T_imu_cam1.t, b.last.T_imu_cam1.t);
-}
-
 // The outlier gate (max_reprojection_error) after the solve: one observation moved 25 px off its
 // track is removed with its feature, and the window is solved polish_iterations more iterations.
 struct GateRun {

@@ -70,7 +70,6 @@ void Estimator::addVikoHealth(Health& h, const VikoResult& r) const {
   h["solve_linear_ms"] = v.solve_linear_ms;
   h["covariance_ms"] = v.covariance_ms;
   h["slide_ms"] = v.slide_ms;
-  h["slide_wait_ms"] = v.slide_wait_ms;
   h["keyframe"] = static_cast<N>(v.keyframe);
   h["prior_chi2"] = v.prior_chi2;
   h["mean_intensity"] = v.mean_intensity;

@@ -6,7 +6,6 @@
 #include <cmath>
 #include <functional>
 #include <stdexcept>
-#include <utility>
 
 #include <opencv2/core.hpp>
 
@@ -64,20 +63,7 @@ void VikoModule::addLidarPointsWorld(double, const std::vector<Vec3>& points_wor
   while (static_cast<int>(lidar_.size()) > std::max(1, config_.lidar_scans)) lidar_.pop_front();
 }
 
-int VikoModule::numFrames() const {
-  finishSlide();
-  return window_ ? window_->numFrames() : 0;
-}
-
-void VikoModule::finishSlide() const {
-  if (!slide_.valid()) return;
-  const auto t0 = Clock::now();
-  last_slide_ms_ = slide_.get();  // rethrows what the slide threw
-  slide_wait_ms_ += msSince(t0);
-}
-
 void VikoModule::reset() {
-  finishSlide();
   window_.reset();
   features_.reset();
   keyframe_.clear();
@@ -86,7 +72,6 @@ void VikoModule::reset() {
 }
 
 std::optional<Vec3> VikoModule::featurePoint(int64_t track) const {
-  finishSlide();
   if (!features_) return std::nullopt;
   return features_->pointWorld(*window_, track);
 }
@@ -219,9 +204,6 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
   result.state = prior;
   result.covariance = P_prior;
   VikoHealth& h = result.health;
-  finishSlide();
-  h.slide_ms = std::exchange(last_slide_ms_, 0.0);
-  h.slide_wait_ms = std::exchange(slide_wait_ms_, 0.0);
   h.tracked_features = static_cast<int>(tracks.size());
   h.stereo_matches = static_cast<int>(std::count(tracks.has_right.begin(), tracks.has_right.end(), 1));
   h.keyframe = tracks.is_keyframe;
@@ -388,34 +370,23 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
   result.updated = true;
   result.in_window = true;
 
-  if (config_.background_slide) {
-    slide_ = std::async(std::launch::async, [this]() {
-      const auto tm = Clock::now();
-      slide();
-      return msSince(tm);
-    });
-  } else {
-    const auto tm = Clock::now();
-    slide();
-    h.slide_ms = msSince(tm);
+  // Slide: keep keyframes, drop a non-keyframe second-newest frame.
+  const auto tm = Clock::now();
+  if (window_->numFrames() >= config_.window_size) {
+    if (keyframe_[keyframe_.size() - 2]) {
+      if (feet_) feet_->beforeMarginalizeOldest(*window_);
+      features_->marginalizeOldest(*window_);
+      keyframe_.erase(keyframe_.begin());
+    } else {
+      const long gone = window_->frame(window_->numFrames() - 2).id;
+      features_->dropSecondNewest(*window_);
+      if (feet_) feet_->afterDropSecondNewest(*window_, gone);
+      keyframe_.erase(keyframe_.end() - 2);
+    }
+    pruneFilterFactors();
   }
+  h.slide_ms = msSince(tm);
   return result;
-}
-
-void VikoModule::slide() {
-  // Keep keyframes, drop a non-keyframe second-newest frame.
-  if (window_->numFrames() < config_.window_size) return;
-  if (keyframe_[keyframe_.size() - 2]) {
-    if (feet_) feet_->beforeMarginalizeOldest(*window_);
-    features_->marginalizeOldest(*window_);
-    keyframe_.erase(keyframe_.begin());
-  } else {
-    const long gone = window_->frame(window_->numFrames() - 2).id;
-    features_->dropSecondNewest(*window_);
-    if (feet_) feet_->afterDropSecondNewest(*window_, gone);
-    keyframe_.erase(keyframe_.end() - 2);
-  }
-  pruneFilterFactors();
 }
 
 bool VikoModule::addFilterFactor(SlidingWindow::Frame& frame, const State& prior, const std::vector<int>& idx,

@@ -27,7 +27,6 @@
 #include <array>
 #include <deque>
 #include <functional>
-#include <future>
 #include <memory>
 #include <optional>
 #include <string>
@@ -106,10 +105,6 @@ struct VikoConfig {
   double prior_variance_floor = 1e-10;
   double max_imu_gap = 0.02;            ///< s: IMU may end this much before a frame (held)
   int lidar_scans = 3;                  ///< recent LiDAR scans kept for depth consistency
-  /// The slide after an update (marginalising or dropping a frame) runs on a thread of its own
-  /// while the caller goes on (the filter's propagation, LIKO's scans); the next call that needs
-  /// the window waits for it. The same numbers either way: false runs it inside the update.
-  bool background_slide = true;
   FeatureTrackerOptions tracker;        ///< incl. keyframe parallax / track thresholds
   SuperpixelDepthOptions superpixels;
   TriangulationOptions triangulation;
@@ -136,10 +131,7 @@ struct VikoHealth {
   double front_end_ms = 0.0, depth_ms = 0.0, solve_ms = 0.0, covariance_ms = 0.0;
   /// Ceres' own split of solve_ms (both solves): problem setup, Jacobian evaluation, linear solves.
   double solve_setup_ms = 0.0, solve_jacobian_ms = 0.0, solve_linear_ms = 0.0;
-  /// Marginalising or dropping a frame after the solve. With background_slide, the slide that
-  /// followed the previous update (it runs after this record is handed back), and slide_wait_ms
-  /// what this frame waited for it.
-  double slide_ms = 0.0, slide_wait_ms = 0.0;
+  double slide_ms = 0.0;  ///< marginalising or dropping a frame after the solve
   double superpixels_ms = 0.0;  ///< SEEDS labels, in track() (not in depth_ms)
 };
 
@@ -212,7 +204,7 @@ class VikoModule {
   /// Drops the window (the next frame starts a new one).
   void reset();
   const VikoConfig& config() const { return config_; }
-  int numFrames() const;
+  int numFrames() const { return window_ ? window_->numFrames() : 0; }
   /// World point of a tracked feature in the window (for checks), nothing if not there.
   std::optional<Vec3> featurePoint(int64_t track) const;
 
@@ -259,17 +251,9 @@ class VikoModule {
   int estimatedCameras() const { return extrinsics_free_ ? (stereo_free_ ? 2 : 1) : 0; }
   /// T_b_cr from the window's T_b_cl and T_cl_cr (after they moved).
   void updateRightExtrinsic();
-  /// Marginalises the oldest frame or drops the second-newest when the window is full.
-  void slide();
-  /// Waits for a background slide (adding the wait to slide_wait_ms_).
-  void finishSlide() const;
   std::vector<bool> keyframe_;  ///< per window frame, parallel to the window
   /// The filter's factors on the window's frames (for the covariance; the window owns them too).
   std::vector<WindowFactor> filter_factors_;
-  /// The background slide (its duration in ms) and the last one's duration. Declared last, so
-  /// that it is waited for before the window it works on is destroyed.
-  mutable std::future<double> slide_;
-  mutable double last_slide_ms_ = 0.0, slide_wait_ms_ = 0.0;
 };
 
 }  // namespace lviq

@@ -99,8 +99,6 @@ class VikoSection(_Section):
         None, description="solver iterations after the outlier gate removed observations (0: none)")
     polish_min_outliers: Optional[PositiveInt] = Field(
         None, description="features the outlier gate must remove for the polish to run")
-    background_slide: Optional[bool] = Field(
-        None, description="the window's slide runs beside the filter's next steps (false: inside the update)")
     function_tolerance: Optional[float] = Field(None, gt=0, lt=1,
                                                 description="a solve stops when an iteration lowers the cost by less than this fraction")
     max_features: Optional[PositiveInt] = Field(None, description="features tracked per frame")
@@ -198,7 +196,6 @@ CORE_FIELDS = {
     ("viko", "max_iterations"): "viko_max_iterations",
     ("viko", "polish_iterations"): "viko_polish_iterations",
     ("viko", "polish_min_outliers"): "viko_polish_min_outliers",
-    ("viko", "background_slide"): "viko_background_slide",
     ("viko", "function_tolerance"): "viko_function_tolerance",
     ("viko", "max_features"): "viko_max_features",
     ("viko", "min_features"): "viko_min_features",
