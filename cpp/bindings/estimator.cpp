@@ -238,11 +238,19 @@ void bindEstimator(py::module_& m) {
            py::arg("config"), py::arg("robot") = py::none(), py::arg("cameras") = py::none())
       .def(
           "add_imu",
-          [](Estimator& e, double t, const Vec3& gyro, const Vec3& accel) { e.addImu(ImuSample{t, gyro, accel}); },
+          [](Estimator& e, double t, const Vec3& gyro, const Vec3& accel) {
+            // Any call may run the estimator up to its watermark (a VIKO frame, a LIKO scan):
+            // the reader's thread goes on meanwhile.
+            py::gil_scoped_release release;
+            e.addImu(ImuSample{t, gyro, accel});
+          },
           py::arg("t"), py::arg("gyro"), py::arg("accel"))
       .def(
           "add_joints",
-          [](Estimator& e, double t, const Eigen::VectorXd& q, const Eigen::VectorXd& dq) { e.addJoints(t, q, dq); },
+          [](Estimator& e, double t, const Eigen::VectorXd& q, const Eigen::VectorXd& dq) {
+            py::gil_scoped_release release;
+            e.addJoints(t, q, dq);
+          },
           py::arg("t"), py::arg("q"), py::arg("dq"))
       .def(
           "add_scan",
