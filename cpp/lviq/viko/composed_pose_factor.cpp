@@ -9,7 +9,6 @@ namespace {
 
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-
 }  // namespace
 
 Mat6 composeJacobianLeft(const Pose& A, const Pose& B) {

@@ -10,7 +10,6 @@
 namespace lviq {
 namespace {
 
-
 Eigen::Isometry3d isometry(const Pose& T) {
   Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
   out.linear() = T.R;

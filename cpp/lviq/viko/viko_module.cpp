@@ -9,7 +9,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "lviq/viko/imu_factor.hpp"
+#include "lviq/viko/composed_pose_factor.hpp"
 #include "lviq/viko/pose_manifold.hpp"
 #include "lviq/viko/window_covariance.hpp"
 
@@ -18,7 +18,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
-
 
 ImuSample interpolate(const ImuSample& a, const ImuSample& b, double t) {
   const double s = (t - a.t) / (b.t - a.t);

@@ -3,8 +3,8 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 
+#include "lviq/viko/composed_pose_factor.hpp"
 #include "lviq/viko/gauss_newton_system.hpp"
-#include "lviq/viko/imu_factor.hpp"
 #include "lviq/viko/pose_manifold.hpp"
 
 namespace lviq {
