@@ -68,9 +68,9 @@ Errors maxErrors(const SlidingWindow& w, const AnalyticTrajectory& traj, const V
   Errors e;
   for (int k = 0; k < w.numFrames(); ++k) {
     const auto& f = w.frame(k);
-    const PoseBlock pose(f.pose.data());
+    const Pose pose = w.bodyPose(f);
     const Eigen::Map<const Vec9> sb(f.speed_bias.data());
-    e.p = std::max(e.p, (pose.p - traj.position(f.t) - offset).norm());
+    e.p = std::max(e.p, (pose.t - traj.position(f.t) - offset).norm());
     e.r = std::max(e.r, so3::Log(pose.R.transpose() * traj.rotation(f.t)).norm());
     e.v = std::max(e.v, (sb.head<3>() - traj.velocity(f.t)).norm());
     e.ba = std::max(e.ba, (sb.segment<3>(3) - kBa).norm());
@@ -140,6 +140,68 @@ TEST(SlidingWindow, ImuOnlyWithPriorReproducesGroundTruthWhileSliding) {
   EXPECT_EQ(w.numFrames(), 5);
   EXPECT_NEAR(w.frame(0).t, 8 * dt, 1e-12);
   EXPECT_EQ(w.numFactors(), 0);  // the anchor prior went into the marginalisation prior
+  e = maxErrors(w, traj);
+  EXPECT_LT(e.p, 1e-4);
+  EXPECT_LT(e.r, 1e-5);
+  EXPECT_LT(e.v, 1e-4);
+  EXPECT_LT(e.bg, 1e-5);
+  EXPECT_LT(e.ba, 1e-4);
+}
+
+Eigen::VectorXd residualOf(const ComposedFactor& f) {
+  const std::vector<const double*> blocks(f.stored.begin(), f.stored.end());
+  Eigen::VectorXd r(f.cost->num_residuals());
+  EXPECT_TRUE(f.cost->Evaluate(blocks.data(), r.data(), nullptr));
+  return r;
+}
+
+// The window storing camera poses T_w_c = T_w_b·T_b_c (setCameraFrame; here the extrinsic is
+// held): addFrame and bodyPose speak of body poses, the IMU factors see them through
+// ComposedPoseFactor (the same residuals as the body-frame window's), and the solve and the
+// marginalisation find the ground truth's body poses as in the test above.
+TEST(SlidingWindow, ACameraFrameWindowSolvesForTheBodyPosesThroughItsExtrinsic) {
+  const AnalyticTrajectory traj;
+  const Pose T_b_c(so3::Exp(Vec3(0.1, -1.5, 0.3)), Vec3(0.2, 0.05, -0.1));
+  std::array<double, 7> extrinsic{};
+  storePose(T_b_c.t, T_b_c.R, extrinsic.data());
+  SlidingWindow w(testConfig(5, ceres::DENSE_SCHUR)), body(testConfig(5, ceres::DENSE_SCHUR));
+  EXPECT_THROW(w.setCameraFrame(extrinsic.data()), std::invalid_argument);  // not a window block yet
+  w.addExternalBlock(extrinsic.data(), 7, std::make_shared<PoseManifold>(), true);
+  w.setCameraFrame(extrinsic.data());
+  const double dt = 0.2;
+  for (SlidingWindow* x : {&w, &body}) {
+    addFrame(*x, traj, 0.0, 0.0);
+    for (int k = 1; k < 5; ++k) addFrame(*x, traj, k * dt, (k - 1) * dt);
+  }
+  EXPECT_THROW(w.setCameraFrame(extrinsic.data()), std::logic_error);  // frames exist
+  for (int k = 0; k < 5; ++k) {
+    const Pose a = w.bodyPose(w.frame(k)), b = body.bodyPose(body.frame(k));
+    EXPECT_LT((a.t - b.t).norm(), 1e-12);
+    EXPECT_LT(so3::Log(a.R.transpose() * b.R).norm(), 1e-12);
+    const Pose stored = readPose(w.frame(k).pose.data()), camera = b * T_b_c;
+    EXPECT_LT((stored.t - camera.t).norm(), 1e-12);
+    if (k > 0) {
+      const Eigen::VectorXd r = residualOf(w.imuFactor(k)), r_body = residualOf(body.imuFactor(k));
+      EXPECT_GT(r_body.norm(), 1.0);  // the initial guesses are off
+      EXPECT_LT((r - r_body).norm(), 1e-9 * r_body.norm());
+    }
+  }
+  // The first frame held at the truth by a prior on its stored (camera) pose.
+  auto& first = w.frame(0);
+  const Pose truth = Pose(traj.rotation(first.t), traj.position(first.t)) * T_b_c;
+  storePose(truth.t, truth.R, first.pose.data());
+  Eigen::Map<Vec9>(first.speed_bias.data()) << traj.velocity(first.t), kBa, kBg;
+  w.addStatePrior(first.id, Eigen::Matrix<double, 15, 15>::Identity() * 1e6);
+  ASSERT_TRUE(w.solve().IsSolutionUsable());
+  Errors e = maxErrors(w, traj);
+  EXPECT_LT(e.p, 1e-5);
+  EXPECT_LT(e.r, 1e-5);
+  EXPECT_LT(e.v, 1e-4);
+  for (int k = 5; k <= 12; ++k) {
+    w.marginalizeOldest();
+    addFrame(w, traj, k * dt, (k - 1) * dt);
+    ASSERT_TRUE(w.solve().IsSolutionUsable());
+  }
   e = maxErrors(w, traj);
   EXPECT_LT(e.p, 1e-4);
   EXPECT_LT(e.r, 1e-5);

@@ -27,11 +27,8 @@ void SlidingWindow::setCameraFrame(double* T_b_c) {
 }
 
 Pose SlidingWindow::bodyPose(const Frame& frame) const {
-  const PoseBlock stored(frame.pose.data());
-  const Pose T(stored.R, stored.p);
-  if (T_b_c_ == nullptr) return T;
-  const PoseBlock ext(T_b_c_);
-  return T * Pose(ext.R, ext.p).inverse();
+  const Pose stored = readPose(frame.pose.data());
+  return T_b_c_ == nullptr ? stored : stored * readPose(T_b_c_).inverse();
 }
 
 FactorBlock SlidingWindow::bodyPoseBlock(const Frame& frame) const {
@@ -70,11 +67,7 @@ long SlidingWindow::addFrame(double t, const Vec3& p, const Mat3& R, const Vec9&
   auto f = std::make_unique<Frame>();
   f->id = next_frame_id_++;
   f->t = t;
-  Pose T_w_stored(R, p);
-  if (T_b_c_ != nullptr) {
-    const PoseBlock ext(T_b_c_);
-    T_w_stored = T_w_stored * Pose(ext.R, ext.p);
-  }
+  const Pose T_w_stored = T_b_c_ == nullptr ? Pose(R, p) : Pose(R, p) * readPose(T_b_c_);
   storePose(T_w_stored.t, T_w_stored.R, f->pose.data());
   Eigen::Map<Vec9>(f->speed_bias.data()) = speed_bias;
   f->imu = frames_.empty() ? nullptr : std::move(imu);
