@@ -111,6 +111,28 @@ void anchorFirstFrame(SlidingWindow& w, const AnalyticTrajectory& traj, double p
   w.addStatePrior(f.id, info);
 }
 
+// Each error below its bound: position (m), rotation 1e-5 rad, velocity 1e-4 m/s, gyro bias 1e-5,
+// accelerometer bias 1e-4.
+void expectErrorsBelow(const Errors& e, double position) {
+  EXPECT_LT(e.p, position);
+  EXPECT_LT(e.r, 1e-5);
+  EXPECT_LT(e.v, 1e-4);
+  EXPECT_LT(e.bg, 1e-5);
+  EXPECT_LT(e.ba, 1e-4);
+}
+
+// Slides a 5-frame window over frames 5..12 (marginalise the oldest, add the next frame, solve)
+// and checks that it stays on the ground truth.
+void slideAndExpectTruth(SlidingWindow& w, const AnalyticTrajectory& traj, double dt) {
+  for (int k = 5; k <= 12; ++k) {
+    w.marginalizeOldest();
+    EXPECT_TRUE(w.hasPrior());
+    addFrame(w, traj, k * dt, (k - 1) * dt);
+    ASSERT_TRUE(w.solve().IsSolutionUsable());
+  }
+  expectErrorsBelow(maxErrors(w, traj), 1e-4);
+}
+
 TEST(SlidingWindow, ImuOnlyWithPriorReproducesGroundTruthWhileSliding) {
   const AnalyticTrajectory traj;
   SlidingWindow w(testConfig(5, ceres::DENSE_SCHUR));
@@ -123,29 +145,12 @@ TEST(SlidingWindow, ImuOnlyWithPriorReproducesGroundTruthWhileSliding) {
   ASSERT_TRUE(w.solve().IsSolutionUsable());
   // What is left is the midpoint rule's discretisation error at 200 Hz (a few 1e-5 m/s over
   // the window), three orders of magnitude below the initial error.
-  Errors e = maxErrors(w, traj);
-  EXPECT_LT(e.p, 1e-5);
-  EXPECT_LT(e.r, 1e-5);
-  EXPECT_LT(e.v, 1e-4);
-  EXPECT_LT(e.bg, 1e-5);
-  EXPECT_LT(e.ba, 1e-4);
+  expectErrorsBelow(maxErrors(w, traj), 1e-5);
 
-  // Slide over 2 s: marginalise the oldest, add the next frame, solve.
-  for (int k = 5; k <= 12; ++k) {
-    w.marginalizeOldest();
-    EXPECT_TRUE(w.hasPrior());
-    addFrame(w, traj, k * dt, (k - 1) * dt);
-    ASSERT_TRUE(w.solve().IsSolutionUsable());
-  }
+  slideAndExpectTruth(w, traj, dt);
   EXPECT_EQ(w.numFrames(), 5);
   EXPECT_NEAR(w.frame(0).t, 8 * dt, 1e-12);
   EXPECT_EQ(w.numFactors(), 0);  // the anchor prior went into the marginalisation prior
-  e = maxErrors(w, traj);
-  EXPECT_LT(e.p, 1e-4);
-  EXPECT_LT(e.r, 1e-5);
-  EXPECT_LT(e.v, 1e-4);
-  EXPECT_LT(e.bg, 1e-5);
-  EXPECT_LT(e.ba, 1e-4);
 }
 
 Eigen::VectorXd residualOf(const ComposedFactor& f) {
@@ -193,21 +198,8 @@ TEST(SlidingWindow, ACameraFrameWindowSolvesForTheBodyPosesThroughItsExtrinsic) 
   Eigen::Map<Vec9>(first.speed_bias.data()) << traj.velocity(first.t), kBa, kBg;
   w.addStatePrior(first.id, Eigen::Matrix<double, 15, 15>::Identity() * 1e6);
   ASSERT_TRUE(w.solve().IsSolutionUsable());
-  Errors e = maxErrors(w, traj);
-  EXPECT_LT(e.p, 1e-5);
-  EXPECT_LT(e.r, 1e-5);
-  EXPECT_LT(e.v, 1e-4);
-  for (int k = 5; k <= 12; ++k) {
-    w.marginalizeOldest();
-    addFrame(w, traj, k * dt, (k - 1) * dt);
-    ASSERT_TRUE(w.solve().IsSolutionUsable());
-  }
-  e = maxErrors(w, traj);
-  EXPECT_LT(e.p, 1e-4);
-  EXPECT_LT(e.r, 1e-5);
-  EXPECT_LT(e.v, 1e-4);
-  EXPECT_LT(e.bg, 1e-5);
-  EXPECT_LT(e.ba, 1e-4);
+  expectErrorsBelow(maxErrors(w, traj), 1e-5);
+  slideAndExpectTruth(w, traj, dt);
 }
 
 TEST(SlidingWindow, DroppingTheSecondNewestMergesItsImuInterval) {
