@@ -256,7 +256,6 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
     const Pose T_cl_cr = prior.T_imu_cam0.inverse() * prior.T_imu_cam1;
     storePose(prior.T_imu_cam0.t, prior.T_imu_cam0.R, T_b_cl_.data());
     storePose(T_cl_cr.t, T_cl_cr.R, T_cl_cr_.data());
-    updateRightExtrinsic();
   }
   Vec9 sb0;
   sb0 << prior.v, prior.ba, prior.bg;
@@ -312,7 +311,6 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
     h.solve_linear_ms += 1e3 * s.linear_solver_time_in_seconds;
   };
   ceres::Solver::Summary summary = window_->solve();
-  updateRightExtrinsic();
   h.initial_cost = summary.initial_cost;
   account(summary);
   h.outliers_removed = features_->removeOutliers(*window_);
@@ -320,7 +318,6 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
       summary.IsSolutionUsable()) {
     // Polishing after dropping outliers: the solution has only moved by what they pulled.
     summary = window_->solve(config_.polish_iterations);
-    updateRightExtrinsic();
     account(summary);
   }
   h.final_cost = summary.final_cost;
@@ -358,7 +355,7 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
   x.bg = sb.segment<3>(6);
   if (extrinsics_free_) {
     x.T_imu_cam0 = readPose(T_b_cl_.data());
-    x.T_imu_cam1 = readPose(T_b_cr_.data());
+    x.T_imu_cam1 = rightExtrinsic();
   }
   // C is on the body pose and both cameras whenever an extrinsic is estimated (the rig's right
   // camera through the left's): conditioned on the prior's blocks for those.
@@ -401,9 +398,10 @@ bool VikoModule::addFilterFactor(SlidingWindow::Frame& frame, const State& prior
   // The filter speaks of the body pose and T_b_cr: the prior is built on their values now
   // (its linearisation point, copied) and evaluated on the window's blocks through them.
   auto manifold = std::make_shared<PoseManifold>();
-  std::array<double, 7> body{};
-  const Pose T_w_b = window_->bodyPose(frame);
+  std::array<double, 7> body{}, right{};
+  const Pose T_w_b = window_->bodyPose(frame), T_b_cr = rightExtrinsic();
   storePose(T_w_b.t, T_w_b.R, body.data());
+  storePose(T_b_cr.t, T_b_cr.R, right.data());
   std::vector<MarginalizationPrior::Block> blocks = {{body.data(), 7, 0, 0, manifold, {}},
                                                      {frame.speed_bias.data(), 9, 0, 0, nullptr, {}}};
   std::vector<FactorBlock> on_window = {window_->bodyPoseBlock(frame), frame.speed_bias.data()};
@@ -411,7 +409,7 @@ bool VikoModule::addFilterFactor(SlidingWindow::Frame& frame, const State& prior
     blocks.push_back({T_b_cl_.data(), 7, 0, 0, manifold, {}});
     on_window.push_back(T_b_cl_.data());
     if (stereo_free_) {
-      blocks.push_back({T_b_cr_.data(), 7, 0, 0, manifold, {}});
+      blocks.push_back({right.data(), 7, 0, 0, manifold, {}});
       on_window.push_back(ComposedPose{T_b_cl_.data(), T_cl_cr_.data(), false});
     }
   }
@@ -435,7 +433,7 @@ bool VikoModule::addFilterFactor(SlidingWindow::Frame& frame, const State& prior
     const Eigen::MatrixXd Lambda = Y_f - llt0.solve(I);
     State x_lin = prior;
     x_lin.T_imu_cam0 = readPose(T_b_cl_.data());
-    x_lin.T_imu_cam1 = readPose(T_b_cr_.data());
+    x_lin.T_imu_cam1 = T_b_cr;
     const StateVector d_f = prior.boxminus(imu_only->state), d_lin = x_lin.boxminus(imu_only->state);
     const Eigen::VectorXd g = Lambda * d_lin(idx) - Y_f * d_f(idx);
     // What the filter's cancellation leaves below this is rounding, not information.
@@ -450,10 +448,7 @@ bool VikoModule::addFilterFactor(SlidingWindow::Frame& frame, const State& prior
   return true;
 }
 
-void VikoModule::updateRightExtrinsic() {
-  const Pose T_b_cr = readPose(T_b_cl_.data()) * readPose(T_cl_cr_.data());
-  storePose(T_b_cr.t, T_b_cr.R, T_b_cr_.data());
-}
+Pose VikoModule::rightExtrinsic() const { return readPose(T_b_cl_.data()) * readPose(T_cl_cr_.data()); }
 
 void VikoModule::pruneFilterFactors() {
   // Run right after the slide, before any new frame can reuse a freed frame's address.

@@ -242,15 +242,14 @@ class VikoModule {
   std::unique_ptr<SlidingWindow> window_;
   std::unique_ptr<FeatureManager> features_;
   std::unique_ptr<FootFactorManager> feet_;
-  /// The window's extrinsic blocks (its frames store left-camera poses T_w_cl = T_w_b·T_b_cl),
-  /// and T_b_cr = T_b_cl·T_cl_cr, the right camera as the filter holds it (not a window block).
-  std::array<double, 7> T_b_cl_{}, T_cl_cr_{}, T_b_cr_{};
+  /// The window's extrinsic blocks (its frames store left-camera poses T_w_cl = T_w_b·T_b_cl).
+  std::array<double, 7> T_b_cl_{}, T_cl_cr_{};
   bool extrinsics_free_ = false;  ///< T_b_cl estimated
   bool stereo_free_ = false;      ///< T_cl_cr estimated too (else the pair moves as one)
   /// Cameras whose extrinsic the window estimates (0, 1: the rig through cam0, 2).
   int estimatedCameras() const { return extrinsics_free_ ? (stereo_free_ ? 2 : 1) : 0; }
-  /// T_b_cr from the window's T_b_cl and T_cl_cr (after they moved).
-  void updateRightExtrinsic();
+  /// The right camera as the filter holds it, T_b_cr = T_b_cl·T_cl_cr (not a window block).
+  Pose rightExtrinsic() const;
   std::vector<bool> keyframe_;  ///< per window frame, parallel to the window
   /// The filter's factors on the window's frames (for the covariance; the window owns them too).
   std::vector<WindowFactor> filter_factors_;
