@@ -51,6 +51,9 @@ TEST(PoseComposition, JacobiansMatchNumericDifferentiation) {
     EXPECT_LT((composeJacobianLeft(A, B) - numericPoseJacobian([&](const Pose& x) { return x * B; }, A)).norm(), 1e-7);
     EXPECT_LT((composeJacobianRight(A) - numericPoseJacobian([&](const Pose& x) { return A * x; }, B)).norm(), 1e-7);
     EXPECT_LT((inverseJacobian(B) - numericPoseJacobian([](const Pose& x) { return x.inverse(); }, B)).norm(), 1e-7);
+    const CompositionJacobians D = compositionJacobians(A, B, true);  // A·B⁻¹
+    EXPECT_LT((D.a - numericPoseJacobian([&](const Pose& x) { return x * B.inverse(); }, A)).norm(), 1e-7);
+    EXPECT_LT((D.b - numericPoseJacobian([&](const Pose& x) { return A * x.inverse(); }, B)).norm(), 1e-7);
   }
 }
 

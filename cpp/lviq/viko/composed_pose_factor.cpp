@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <stdexcept>
+#include <utility>
 
 namespace lviq {
 namespace {
@@ -34,6 +35,11 @@ Mat6 inverseJacobian(const Pose& E) {
   J.topRightCorner<3, 3>() = -so3::hat(E.R.transpose() * E.t);
   J.bottomRightCorner<3, 3>() = -E.R;
   return J;
+}
+
+CompositionJacobians compositionJacobians(const Pose& A, const Pose& B, bool invert_b) {
+  if (!invert_b) return {composeJacobianLeft(A, B), composeJacobianRight(A)};
+  return {composeJacobianLeft(A, B.inverse()), composeJacobianRight(A) * inverseJacobian(B)};
 }
 
 ComposedFactor composePoseBlocks(std::shared_ptr<const ceres::CostFunction> inner, const std::vector<FactorBlock>& blocks) {
@@ -87,6 +93,7 @@ bool ComposedPoseFactor::Evaluate(double const* const* parameters, double* resid
   const size_t n = sources_.size();
   const int rows = num_residuals();
   std::vector<std::array<double, 7>> composed(n);
+  std::vector<std::pair<Pose, Pose>> operands(n);  // (A, B) of each composed block
   std::vector<const double*> inner_parameters(n);
   for (size_t k = 0; k < n; ++k) {
     const Source& s = sources_[k];
@@ -94,8 +101,9 @@ bool ComposedPoseFactor::Evaluate(double const* const* parameters, double* resid
       inner_parameters[k] = parameters[s.a];
       continue;
     }
-    const Pose B = readPose(parameters[s.b]);
-    const Pose C = readPose(parameters[s.a]) * (s.invert_b ? B.inverse() : B);
+    operands[k] = {readPose(parameters[s.a]), readPose(parameters[s.b])};
+    const auto& [A, B] = operands[k];
+    const Pose C = A * (s.invert_b ? B.inverse() : B);
     storePose(C.t, C.R, composed[k].data());
     inner_parameters[k] = composed[k].data();
   }
@@ -131,14 +139,9 @@ bool ComposedPoseFactor::Evaluate(double const* const* parameters, double* resid
       tangent[s.a] += J;
       continue;
     }
-    const Pose A = readPose(parameters[s.a]), B = readPose(parameters[s.b]);
-    if (s.invert_b) {
-      tangent[s.a] += J * composeJacobianLeft(A, B.inverse());
-      tangent[s.b] += J * composeJacobianRight(A) * inverseJacobian(B);
-    } else {
-      tangent[s.a] += J * composeJacobianLeft(A, B);
-      tangent[s.b] += J * composeJacobianRight(A);
-    }
+    const CompositionJacobians D = compositionJacobians(operands[k].first, operands[k].second, s.invert_b);
+    tangent[s.a] += J * D.a;
+    tangent[s.b] += J * D.b;
   }
   for (size_t j = 0; j < tangent_.size(); ++j) {
     if (!tangent_[j] || jacobians[j] == nullptr) continue;

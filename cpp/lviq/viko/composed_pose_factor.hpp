@@ -24,6 +24,13 @@ Mat6 composeJacobianRight(const Pose& A);
 /// ∂(E⁻¹)/∂E = [[−R_Eᵀ, −[R_Eᵀ t_E]×], [0, −R_E]].
 Mat6 inverseJacobian(const Pose& E);
 
+/// ∂C/∂A and ∂C/∂B for C = A·B, or for C = A·B⁻¹ with invert_b (the two above, and the
+/// inverse's through the chain rule).
+struct CompositionJacobians {
+  Mat6 a, b;
+};
+CompositionJacobians compositionJacobians(const Pose& A, const Pose& B, bool invert_b);
+
 /// A pose block that is a composition of two stored pose blocks: a·b, or a·b⁻¹ with invert_b.
 struct ComposedPose {
   double* a = nullptr;

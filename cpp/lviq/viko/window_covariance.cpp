@@ -98,15 +98,17 @@ bool newestFrameCovariance(const WindowFactors& f, int cameras, Eigen::MatrixXd*
   // From the window's blocks to the filter's: T_w_b = T_w_cl·T_b_cl⁻¹, T_b_cr = T_b_cl·T_cl_cr.
   const Pose T_w_cl = readPose(f.window->frame(n - 1).pose.data());
   const Pose T_b_cl = readPose(f.T_b_cl), T_cl_cr = readPose(f.T_cl_cr);
+  const CompositionJacobians body = compositionJacobians(T_w_cl, T_b_cl, true);
+  const CompositionJacobians right = compositionJacobians(T_b_cl, T_cl_cr, false);
   Eigen::MatrixXd J = Eigen::MatrixXd::Zero(cameras == 0 ? 15 : 27, m);
-  J.topLeftCorner<6, 6>() = composeJacobianLeft(T_w_cl, T_b_cl.inverse());
+  J.topLeftCorner<6, 6>() = body.a;
   J.block<9, 9>(6, 6).setIdentity();
   if (cameras >= 1) {
-    J.block<6, 6>(0, 15) = composeJacobianRight(T_w_cl) * inverseJacobian(T_b_cl);
+    J.block<6, 6>(0, 15) = body.b;
     J.block<6, 6>(15, 15).setIdentity();
-    J.block<6, 6>(21, 15) = composeJacobianLeft(T_b_cl, T_cl_cr);
+    J.block<6, 6>(21, 15) = right.a;
   }
-  if (cameras >= 2) J.block<6, 6>(21, 21) = composeJacobianRight(T_b_cl);
+  if (cameras >= 2) J.block<6, 6>(21, 21) = right.b;
   *cov = J * C * J.transpose();
   return cov->allFinite();
 }
