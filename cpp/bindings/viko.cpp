@@ -79,6 +79,7 @@ void bindVikoModule(py::module_& m) {
       .def_readwrite("min_features", &VikoConfig::min_features)
       .def_readwrite("min_feature_observations", &VikoConfig::min_feature_observations)
       .def_readwrite("function_tolerance", &VikoConfig::function_tolerance)
+      .def_readwrite("gradient_tolerance", &VikoConfig::gradient_tolerance)
       .def_readwrite("min_constraining", &VikoConfig::min_constraining)
       .def_readwrite("dark_mean_intensity", &VikoConfig::dark_mean_intensity)
       .def_readwrite("max_prior_chi2", &VikoConfig::max_prior_chi2)

@@ -3,6 +3,7 @@
 // modes, ordering, late data and determinism.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 
 #include "test_estimator_world.hpp"
@@ -112,6 +113,16 @@ TEST(Estimator, VikoFunctionToleranceOutsideZeroOneIsRefused) {
     EXPECT_THROW(Estimator{c}, std::invalid_argument) << tol;
   }
   c.viko.function_tolerance = 1e-3;
+  EXPECT_NO_THROW(Estimator{c});
+}
+
+TEST(Estimator, NonPositiveVikoGradientToleranceIsRefused) {
+  EstimatorConfig c = worldConfig(EstimatorMode::kLio);
+  for (double tol : {0.0, -1.0, std::nan("")}) {
+    c.viko.gradient_tolerance = tol;
+    EXPECT_THROW(Estimator{c}, std::invalid_argument) << tol;
+  }
+  c.viko.gradient_tolerance = 100.0;
   EXPECT_NO_THROW(Estimator{c});
 }
 

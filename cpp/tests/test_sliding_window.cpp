@@ -153,6 +153,31 @@ TEST(SlidingWindow, ImuOnlyWithPriorReproducesGroundTruthWhileSliding) {
   EXPECT_EQ(w.numFactors(), 0);  // the anchor prior went into the marginalisation prior
 }
 
+// gradient_tolerance is Ceres' own stopping rule, passed through: far above the initial
+// gradient the solve stops before its first step and the guess stays; at Ceres' default it
+// converges as above.
+TEST(SlidingWindow, AGradientToleranceAboveTheGradientStopsBeforeTheFirstStep) {
+  const AnalyticTrajectory traj;
+  for (const double tolerance : {1e-10, 1e12}) {
+    SlidingWindowConfig config = testConfig(5, ceres::DENSE_SCHUR);
+    config.gradient_tolerance = tolerance;
+    SlidingWindow w(config);
+    addFrame(w, traj, 0.0, 0.0);
+    anchorFirstFrame(w, traj);
+    for (int k = 1; k < 5; ++k) addFrame(w, traj, k * 0.2, (k - 1) * 0.2);
+    const Errors before = maxErrors(w, traj);
+    const ceres::Solver::Summary summary = w.solve();
+    ASSERT_TRUE(summary.IsSolutionUsable());
+    if (tolerance > 1.0) {
+      EXPECT_EQ(summary.iterations.size(), 1u) << summary.BriefReport();  // iteration 0 only
+      EXPECT_EQ(maxErrors(w, traj).p, before.p);
+    } else {
+      EXPECT_GT(summary.iterations.size(), 2u);
+      expectErrorsBelow(maxErrors(w, traj), 1e-5);
+    }
+  }
+}
+
 Eigen::VectorXd residualOf(const ComposedFactor& f) {
   const std::vector<const double*> blocks(f.stored.begin(), f.stored.end());
   Eigen::VectorXd r(f.cost->num_residuals());

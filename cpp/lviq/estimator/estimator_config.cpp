@@ -85,6 +85,7 @@ void EstimatorConfig::validate() const {
   if (!(viko.function_tolerance > 0.0 && viko.function_tolerance < 1.0)) {
     fail("viko.function_tolerance must be in (0, 1)");
   }
+  if (!(viko.gradient_tolerance > 0.0)) fail("viko.gradient_tolerance must be > 0");
   const InitialUncertainty& u = initial;
   for (double s : {u.position, u.attitude, u.velocity, u.gyro_bias, u.accel_bias, u.gravity, u.extrinsic_rotation,
                    u.extrinsic_translation, u.camera_rotation, u.camera_translation}) {

@@ -233,6 +233,7 @@ ceres::Solver::Summary SlidingWindow::solve(int max_iterations) {
   options.max_num_iterations = max_iterations < 0 ? config_.max_iterations : max_iterations;
   options.max_solver_time_in_seconds = config_.max_solver_time;
   options.function_tolerance = config_.function_tolerance;
+  options.gradient_tolerance = config_.gradient_tolerance;
   options.num_threads = 1;  // deterministic
   if (overflowing_ == 0 && !features_.empty() &&
       (config_.linear_solver == ceres::DENSE_SCHUR || config_.linear_solver == ceres::SPARSE_SCHUR ||

@@ -34,6 +34,8 @@ struct SlidingWindowConfig {
   int max_iterations = 10;
   double max_solver_time = 0.05;        ///< [s] per solve
   double function_tolerance = 1e-6;     ///< Ceres': stop when the cost's relative decrease is below this
+  /// Ceres': stop before a step when the step along the gradient, max|x - x ⊞ (-g)|, is below this
+  double gradient_tolerance = 1e-10;
   ceres::LinearSolverType linear_solver = ceres::DENSE_SCHUR;
   /// Inverse depths kept in one block of memory; while every feature fits, a Schur solver is
   /// given its elimination order (see solve()) instead of working it out on every solve.

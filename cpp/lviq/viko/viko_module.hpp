@@ -87,6 +87,10 @@ struct VikoConfig {
   /// in the first steps; 1e-3 stops there (4 instead of 10 iterations per frame on campus_trot)
   /// at the same ATE over a common alignment span (docs/viko.md "Stopping rule").
   double function_tolerance = 1e-3;
+  /// A solve also stops before a step once the step along the cost's gradient (max-norm, on the
+  /// manifold) is below this: a frame whose first step already converged skips the second.
+  /// Ceres' default (1e-10) never stops a window's solve (docs/viko.md "One step per frame").
+  double gradient_tolerance = 1e-10;
   /// s per solve. A time limit makes the result depend on the machine's load (not
   /// deterministic); the iteration cap bounds the time instead unless real time asks for one.
   double max_solver_time = 1e6;

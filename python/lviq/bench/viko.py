@@ -62,7 +62,9 @@ def on_recording(recording: Path, mode: str, max_seconds, overrides, align_secon
         if col(name):
             print(f"  {label:34s} {percentiles(col(name))}")
     if col("solve_iterations"):
-        print(f"  median {np.median(col('solve_iterations')):.0f} iterations, "
+        # the mean too: the iterations are the machine-independent share of the solve's time
+        print(f"  median {np.median(col('solve_iterations')):.0f} iterations (mean "
+              f"{np.mean(col('solve_iterations')):.2f}), "
               f"{np.median(col('window_features')):.0f} window features per frame")
     print(f"  CPU {run.cpu_seconds / run.recording_seconds:.2f} s per recording s, "
           f"realtime {run.realtime_factor:.2f}x (fed from memory)")

@@ -101,6 +101,8 @@ class VikoSection(_Section):
         None, description="features the outlier gate must remove for the polish to run")
     function_tolerance: Optional[float] = Field(None, gt=0, lt=1,
                                                 description="a solve stops when an iteration lowers the cost by less than this fraction")
+    gradient_tolerance: Optional[PositiveFloat] = Field(
+        None, description="a solve stops before a step when the step along the gradient (max-norm) is below this")
     max_features: Optional[PositiveInt] = Field(None, description="features tracked per frame")
     min_features: Optional[PositiveInt] = Field(None, description="fewer tracked features: frame not used")
     min_feature_observations: Optional[PositiveInt] = Field(
@@ -197,6 +199,7 @@ CORE_FIELDS = {
     ("viko", "polish_iterations"): "viko_polish_iterations",
     ("viko", "polish_min_outliers"): "viko_polish_min_outliers",
     ("viko", "function_tolerance"): "viko_function_tolerance",
+    ("viko", "gradient_tolerance"): "viko_gradient_tolerance",
     ("viko", "max_features"): "viko_max_features",
     ("viko", "min_features"): "viko_min_features",
     ("viko", "min_feature_observations"): "viko_min_feature_observations",
