@@ -77,7 +77,8 @@ def test_markdown_table(bench_out):
 
 
 @pytest.mark.parametrize("args, word", [(["--scenarios", "nowhere"], "nowhere"),
-                                        (["--modes", "lio,teleport"], "teleport")])
+                                        (["--modes", "lio,teleport"], "teleport"),
+                                        (["--repeats", "0"], "--repeats")])
 def test_unknown_scenario_or_mode_is_a_one_line_error(args, word, tmp_path):
     result = CliRunner().invoke(app, ["bench", *args, "--cache", str(tmp_path), "--out", str(tmp_path)])
     assert result.exit_code == 2
@@ -150,3 +151,45 @@ def test_stale_reason(smoke_dir, tmp_path):
     assert recording_revision(folder) == 0
     assert stale_reason(folder, want) == ("the cached recording was made by a simulator from before revisions were "
                                           f"recorded, this is simulator revision {SIMULATOR_REVISION}")
+
+
+def test_repeats_give_the_median_time_and_check_the_trajectories(smoke_dir, tmp_path):
+    """`--repeats 3`: each method runs three times in rounds; the row holds every run's realtime
+    factor and their median, the estimator's runs are the same trajectory to the bit (no note),
+    and the table gives the range."""
+    import numpy as np
+
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    (cache / "smoke").symlink_to(smoke_dir, target_is_directory=True)
+    out = tmp_path / "bench"
+    result = CliRunner().invoke(app, ["bench", "--scenarios", "smoke", "--modes", "lio", "--no-kiss-icp",
+                                      "--repeats", "3", "--max-seconds", "4", "--cache", str(cache),
+                                      "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    bench = json.loads((out / "bench.json").read_text())
+    assert bench["repeats"] == 3
+    (row,) = bench["rows"]
+    assert row["repeats"] == 3 and len(row["realtime_factors"]) == 3
+    assert row["realtime_factor"] == pytest.approx(float(np.median(row["realtime_factors"])))
+    assert len(row["trajectory_digest"]) == 64
+    assert not any("differ" in n for n in row["notes"]), row["notes"]
+    md = (out / "bench.md").read_text()
+    assert "3 runs)" in md and "first of 3 runs" in md
+
+
+def test_merged_repeats_say_when_the_trajectories_differ():
+    from lviq.bench.table import BenchRow, merge_repeats
+
+    def run(digest, ate, rtf, median_ms):
+        return BenchRow("s", "m", ate_rmse_m=ate, realtime_factor=rtf, trajectory_digest=digest,
+                        timing_ms={"viko": {"calls": 10, "median_ms": median_ms, "p95_ms": 2 * median_ms,
+                                            "total_ms": 10 * median_ms}})
+
+    row = merge_repeats([run("a", 0.003, 2.0, 20.0), run("b", 0.004, 3.0, 10.0), run("a", 0.003, 2.5, 30.0)])
+    assert row.repeats == 3 and row.realtime_factors == [2.0, 3.0, 2.5] and row.realtime_factor == 2.5
+    assert row.timing_ms["viko"] == {"calls": 10, "median_ms": 20.0, "p95_ms": 40.0, "total_ms": 200.0}
+    assert row.ate_rmse_m == 0.003
+    assert row.notes == ["the 3 runs' trajectories differ (ATE 3.00-4.00 mm); the scores are the first run's"]
+    same = merge_repeats([run("a", 0.003, 2.0, 20.0), run("a", 0.003, 3.0, 10.0)])
+    assert same.notes == [] and same.realtime_factor == 2.5

@@ -76,6 +76,8 @@ def bench_command(
     cache: Path = typer.Option(DEFAULT_CACHE, "--cache", help="Folder of simulated recordings (reused)."),
     max_seconds: Optional[float] = typer.Option(None, "--max-seconds", help="Use only the first N s of each recording."),
     kiss_icp: bool = typer.Option(True, "--kiss-icp/--no-kiss-icp", help="Add KISS-ICP as a baseline row."),
+    repeats: int = typer.Option(1, "--repeats", help="Runs of every method, in rounds; the table gives the median "
+                                "times and each row's range of realtime factors."),
 ) -> None:
     """Accuracy (ATE/RPE) and timing of each mode and KISS-ICP on simulated scenarios."""
     from rich.console import Console
@@ -98,6 +100,8 @@ def bench_command(
         _fail(f"unknown scenario {bad[0]!r} (one of {', '.join(builtin_names())})")
     if max_seconds is not None and max_seconds <= 0:
         _fail("--max-seconds must be > 0")
+    if repeats < 1:
+        _fail("--repeats must be >= 1")
 
     from .table import bench_scenario, markdown, write_bench
 
@@ -109,10 +113,11 @@ def bench_command(
     for name in scenario_names:
         try:  # e.g. the robot models are missing, or a cached recording is unreadable
             folder = cached_recording(name, cache, lambda s: console.print(s, highlight=False))
-            rows += bench_scenario(name, folder, mode_names, kiss_icp, max_seconds, out / "trajectories")
+            rows += bench_scenario(name, folder, mode_names, kiss_icp, max_seconds, out / "trajectories", repeats)
         except (ScenarioError, RecordingError, OSError) as exc:
             _fail(f"{name}: {exc}")
     md = write_bench(rows, out, {"scenarios": scenario_names, "modes": mode_names, "max_seconds": max_seconds,
+                                 "repeats": repeats,
                                  "machine": {"cpus": os.cpu_count(), "platform": platform.platform()}})
     console.print(Markdown(markdown(rows)))
     console.print(f"written: {md} and {out / 'bench.json'}", highlight=False)

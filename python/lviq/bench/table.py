@@ -3,10 +3,16 @@ KISS-ICP (PyPI `kiss-icp`) as a baseline, on simulated recordings, scored by `lv
 
     rows = bench_scenario("smoke", recording_dir, ["lio", "legs"])
     write_bench(rows, out_dir)          # bench.md (Table-I style) and bench.json
+
+With `repeats`, every method runs that many times, in rounds (each method once per round, so a
+slow spell of a shared machine falls on all of them); a row then holds the median realtime
+factor and per-module times, all runs' realtime factors, and says so if the runs' trajectories
+were not the same.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import time
 from dataclasses import asdict, dataclass, field
@@ -39,6 +45,9 @@ class BenchRow:
     timing_ms: Dict[str, dict] = field(default_factory=dict)  # module -> median_ms, p95_ms, calls
     poses: int = 0
     notes: List[str] = field(default_factory=list)  # what the estimator dropped or could not do
+    trajectory_digest: Optional[str] = None  # sha256 of the stamps and poses (float64 bytes)
+    repeats: int = 1
+    realtime_factors: List[float] = field(default_factory=list)  # each run's, with repeats
 
     @property
     def cell(self) -> str:
@@ -57,6 +66,40 @@ def score_spans(trajectory, gt, seconds: float = ALIGN_SECONDS):
             evaluate(trajectory, gt, EvalSettings(align="all")))
 
 
+def trajectory_digest(trajectory) -> str:
+    """sha256 of a trajectory's stamps, positions and quaternions as float64: equal digests, the
+    same trajectory to the bit."""
+    h = hashlib.sha256()
+    for a in (trajectory.stamps, trajectory.positions, trajectory.quaternions):
+        if a is not None:
+            h.update(np.ascontiguousarray(a, dtype=np.float64).tobytes())
+    return h.hexdigest()
+
+
+def merge_repeats(runs: List[BenchRow]) -> BenchRow:
+    """One row from repeated runs of a method: the first run's scores (the same in every run of
+    a deterministic method, noted when not), the median realtime factor and, per module, the
+    median of the runs' median and p95 times."""
+    row = runs[0]
+    if len(runs) == 1:
+        return row
+    row.repeats = len(runs)
+    row.realtime_factors = [r.realtime_factor for r in runs if r.realtime_factor is not None]
+    if row.realtime_factors:
+        row.realtime_factor = float(np.median(row.realtime_factors))
+    for module, t in row.timing_ms.items():
+        for key in ("median_ms", "p95_ms", "total_ms"):
+            values = [r.timing_ms[module][key] for r in runs if key in r.timing_ms.get(module, {})]
+            if values:
+                t[key] = float(np.median(values))
+    digests = {r.trajectory_digest for r in runs}
+    if len(digests) > 1:
+        ates = [r.ate_rmse_m for r in runs if r.ate_rmse_m is not None]
+        spread = f" (ATE {1e3 * min(ates):.2f}-{1e3 * max(ates):.2f} mm)" if ates else ""
+        row.notes.append(f"the {len(runs)} runs' trajectories differ{spread}; the scores are the first run's")
+    return row
+
+
 def _score(row: BenchRow, trajectory, gt, trajectories: Optional[Path] = None) -> BenchRow:
     """Scores `trajectory`; with `trajectories`, also writes it there as SCENARIO_METHOD.tum so
     any figure of the table can be scored again by `lviq eval`."""
@@ -64,6 +107,7 @@ def _score(row: BenchRow, trajectory, gt, trajectories: Optional[Path] = None) -
     from lviq.trajectory import write_tum
 
     row.poses = len(trajectory)
+    row.trajectory_digest = trajectory_digest(trajectory)
     if trajectories is not None:
         Path(trajectories).mkdir(parents=True, exist_ok=True)
         write_tum(Path(trajectories) / f"{row.scenario}_{row.method}.tum", trajectory)
@@ -156,14 +200,17 @@ def run_kiss_icp(scenario: str, recording_dir: Path, gt, max_seconds=None,
 
 
 def bench_scenario(scenario: str, recording_dir: Path, modes: List[str], kiss_icp: bool = True,
-                   max_seconds=None, trajectories: Optional[Path] = None) -> List[BenchRow]:
+                   max_seconds=None, trajectories: Optional[Path] = None, repeats: int = 1) -> List[BenchRow]:
     from lviq.trajectory import read_tum
 
     gt = read_tum(recording_dir / "groundtruth.tum")
-    rows = [run_mode(scenario, recording_dir, mode, gt, max_seconds, trajectories) for mode in modes]
-    if kiss_icp:
-        rows.append(run_kiss_icp(scenario, recording_dir, gt, max_seconds, trajectories))
-    return rows
+    methods = list(modes) + ([KISS_ICP] if kiss_icp else [])
+    runs: Dict[str, List[BenchRow]] = {m: [] for m in methods}
+    for _ in range(max(1, repeats)):
+        for m in methods:
+            runs[m].append(run_kiss_icp(scenario, recording_dir, gt, max_seconds, trajectories) if m == KISS_ICP
+                           else run_mode(scenario, recording_dir, m, gt, max_seconds, trajectories))
+    return [merge_repeats(runs[m]) for m in methods]
 
 
 def markdown(rows: List[BenchRow], title: str = "lviq bench") -> str:
@@ -171,8 +218,11 @@ def markdown(rows: List[BenchRow], title: str = "lviq bench") -> str:
     scenarios = list(dict.fromkeys(r.scenario for r in rows))
     methods = list(dict.fromkeys(r.method for r in rows))
     cell = {(r.method, r.scenario): r for r in rows}
+    repeats = max((r.repeats for r in rows), default=1)
+    runs = "single runs" if repeats == 1 else (f"scores of the first of {repeats} runs, times the medians of "
+                                               "the runs (trajectories identical unless noted)")
     lines = [f"# {title}", "",
-             f"ATE RMSE / RPE RMSE (translation, Δ 1 m), metres; single runs. Every estimate is SE(3)-aligned "
+             f"ATE RMSE / RPE RMSE (translation, Δ 1 m), metres; {runs}. Every estimate is SE(3)-aligned "
              f"(Umeyama) on its poses of the first {ALIGN_SECONDS:g} s (the paper's 500 poses at 10 Hz); "
              "bench.json also holds the ATE with all poses aligned.", "",
              "| method | " + " | ".join(scenarios) + " |", "|---" * (len(scenarios) + 1) + "|"]
@@ -187,6 +237,9 @@ def markdown(rows: List[BenchRow], title: str = "lviq bench") -> str:
         if r.unavailable is not None and not r.timing_ms:
             continue
         rtf = "-" if r.realtime_factor is None else f"{r.realtime_factor:.2f}x"
+        if len(r.realtime_factors) > 1:
+            rtf += (f" ({min(r.realtime_factors):.2f}-{max(r.realtime_factors):.2f}x, "
+                    f"{len(r.realtime_factors)} runs)")
         for module, t in r.timing_ms.items():
             lines.append(f"| {r.scenario} | {r.method} | {module} | {t['median_ms']:.2f} | {t['p95_ms']:.2f} "
                          f"| {t['calls']} | {rtf} |")
