@@ -119,6 +119,8 @@ void bindConfig(py::module_& m) {
   field<double>(cls, "viko_pixel_sigma", D([](Config& c) -> double& { return c.viko.pixel_sigma; }), "px");
   field<double>(cls, "viko_huber_px", D([](Config& c) -> double& { return c.viko.huber_px; }), "px, Huber threshold");
   field<int>(cls, "viko_min_features", N([](Config& c) -> int& { return c.viko.min_features; }), "fewer tracked features: frame not used");
+  field<double>(cls, "viko_min_mean_intensity", D([](Config& c) -> double& { return c.viko.min_mean_intensity; }),
+                "left images of a lower mean grey level are not tracked (0: every frame)");
   field<int>(cls, "viko_max_features", N([](Config& c) -> int& { return c.viko.tracker.max_features; }), "features tracked per frame");
   field<int>(cls, "viko_lidar_scans", N([](Config& c) -> int& { return c.viko.lidar_scans; }), "recent scans for depth consistency");
   field<bool>(cls, "viko_foot_factors", B([](Config& c) -> bool& { return c.viko_foot_factors; }), "foot factors in the VIKO window (see estimator_config.hpp)");

@@ -82,6 +82,7 @@ void bindVikoModule(py::module_& m) {
       .def_readwrite("gradient_tolerance", &VikoConfig::gradient_tolerance)
       .def_readwrite("min_constraining", &VikoConfig::min_constraining)
       .def_readwrite("dark_mean_intensity", &VikoConfig::dark_mean_intensity)
+      .def_readwrite("min_mean_intensity", &VikoConfig::min_mean_intensity)
       .def_readwrite("max_prior_chi2", &VikoConfig::max_prior_chi2)
       .def_readwrite("max_imu_gap", &VikoConfig::max_imu_gap)
       .def_readwrite("prior_variance_floor", &VikoConfig::prior_variance_floor)

@@ -126,6 +126,16 @@ TEST(Estimator, NonPositiveVikoGradientToleranceIsRefused) {
   EXPECT_NO_THROW(Estimator{c});
 }
 
+TEST(Estimator, NegativeVikoMinMeanIntensityIsRefused) {
+  EstimatorConfig c = worldConfig(EstimatorMode::kLio);
+  for (double v : {-1.0, std::nan("")}) {
+    c.viko.min_mean_intensity = v;
+    EXPECT_THROW(Estimator{c}, std::invalid_argument) << v;
+  }
+  c.viko.min_mean_intensity = 0.0;
+  EXPECT_NO_THROW(Estimator{c});
+}
+
 TEST(Estimator, NegativeVikoPolishIterationsAreRefused) {
   EstimatorConfig c = worldConfig(EstimatorMode::kLio);
   c.viko.polish_iterations = -1;

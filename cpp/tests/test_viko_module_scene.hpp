@@ -7,6 +7,8 @@
 #include <random>
 #include <vector>
 
+#include <opencv2/core.hpp>
+
 #include "lviq/imu/imu_sample.hpp"
 #include "lviq/math/se3.hpp"
 #include "lviq/state/state.hpp"
@@ -150,6 +152,20 @@ inline StateCovariance initialCovariance() {
   P.diagonal().segment<3>(StateIndex::kBg).setConstant(2.5e-5);  // 5 mrad/s
   P.diagonal().segment<3>(StateIndex::kBa).setConstant(2.5e-3);  // 0.05 m/s²
   return P;
+}
+
+/// A textured grey image of the scene camera's size: blocks of grey levels plus noise, which
+/// SEEDS cuts into superpixels along the blocks and FAST finds corners in; `seed` changes it.
+inline cv::Mat texturedImage(const PinholeRadtanCamera& cam, int seed) {
+  cv::Mat image(cam.height(), cam.width(), CV_8UC1);
+  cv::RNG rng(static_cast<uint64_t>(seed));
+  for (int v = 0; v < image.rows; ++v) {
+    for (int u = 0; u < image.cols; ++u) {
+      const int block = ((u + 7 * seed) / 60 + 3 * ((v + 5 * seed) / 45)) % 5;
+      image.at<uint8_t>(v, u) = cv::saturate_cast<uint8_t>(30 + 45 * block + rng.uniform(-10, 11));
+    }
+  }
+  return image;
 }
 
 }  // namespace lviq::testing

@@ -4,7 +4,6 @@
 // for bit, as the window running SEEDS on the image itself.
 #include <gtest/gtest.h>
 
-#include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "lviq/imu/imu_propagator.hpp"
@@ -16,20 +15,7 @@ namespace {
 
 using testing::sceneNoise;
 using testing::StereoScene;
-
-/// A textured grey image of the scene camera's size: blocks of grey levels plus noise, which
-/// SEEDS cuts into superpixels along the blocks; `seed` changes it.
-cv::Mat texturedImage(const PinholeRadtanCamera& cam, int seed) {
-  cv::Mat image(cam.height(), cam.width(), CV_8UC1);
-  cv::RNG rng(static_cast<uint64_t>(seed));
-  for (int v = 0; v < image.rows; ++v) {
-    for (int u = 0; u < image.cols; ++u) {
-      const int block = ((u + 7 * seed) / 60 + 3 * ((v + 5 * seed) / 45)) % 5;
-      image.at<uint8_t>(v, u) = cv::saturate_cast<uint8_t>(30 + 45 * block + rng.uniform(-10, 11));
-    }
-  }
-  return image;
-}
+using testing::texturedImage;
 
 TEST(VikoSuperpixelLabels, TrackHandsTheLeftImagesLabelsWithDepthConsistencyOnly) {
   const StereoScene scene;

@@ -86,6 +86,7 @@ void EstimatorConfig::validate() const {
     fail("viko.function_tolerance must be in (0, 1)");
   }
   if (!(viko.gradient_tolerance > 0.0)) fail("viko.gradient_tolerance must be > 0");
+  if (!(viko.min_mean_intensity >= 0.0)) fail("viko.min_mean_intensity must be >= 0");
   const InitialUncertainty& u = initial;
   for (double s : {u.position, u.attitude, u.velocity, u.gyro_bias, u.accel_bias, u.gravity, u.extrinsic_rotation,
                    u.extrinsic_translation, u.camera_rotation, u.camera_translation}) {

@@ -153,6 +153,12 @@ TrackedFrame VikoModule::track(double t, const cv::Mat& left, const cv::Mat& rig
   TrackedFrame f;
   f.t = t;
   f.mean_intensity = cv::mean(left)[0];
+  if (f.mean_intensity < config_.min_mean_intensity) {
+    tracker_->reset();
+    f.tracks.timestamp = t;
+    f.front_end_ms = msSince(t0);
+    return f;
+  }
   f.tracks = tracker_->track(t, left, right);
   f.front_end_ms = msSince(t0);
   if (config_.use_depth_consistency) {

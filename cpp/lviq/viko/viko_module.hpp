@@ -102,6 +102,11 @@ struct VikoConfig {
   int min_features = 20;                ///< tracked features below which a frame is not used
   int min_constraining = 12;            ///< features seen in the newest and an older frame
   double dark_mean_intensity = 20.0;    ///< mean grey level below which an image is called dark
+  /// Left images of a lower mean grey level are not tracked: the tracks end there and the frame
+  /// fails with "dark image". In such a frame the scene is under the pixel noise (night_pronk's
+  /// dark spans: mean 1.2, lit 30); tracking its equalised noise took twice a lit frame's time
+  /// and gave the window nothing (docs/viko.md "Dark frames"). 0: track every frame.
+  double min_mean_intensity = 5.0;
   /// χ² gate on (newest ⊟ prior)ᵀ P⁻¹ (newest ⊟ prior), 15 dof: 99.99 %.
   double max_prior_chi2 = 44.3;
   /// Added to the prior's variances on the estimated blocks: a filter may hold a block exactly

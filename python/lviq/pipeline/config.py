@@ -105,6 +105,8 @@ class VikoSection(_Section):
         None, description="a solve stops before a step when the step along the gradient (max-norm) is below this")
     max_features: Optional[PositiveInt] = Field(None, description="features tracked per frame")
     min_features: Optional[PositiveInt] = Field(None, description="fewer tracked features: frame not used")
+    min_mean_intensity: Optional[float] = Field(
+        None, ge=0, description="left images of a lower mean grey level are not tracked (0: every frame)")
     min_feature_observations: Optional[PositiveInt] = Field(
         None, description="window frames that must have seen a feature before it enters the solve (1: at once)")
     w_co: Optional[float] = Field(None, ge=0, description="depth-consistency weight (eq. 6)")
@@ -202,6 +204,7 @@ CORE_FIELDS = {
     ("viko", "gradient_tolerance"): "viko_gradient_tolerance",
     ("viko", "max_features"): "viko_max_features",
     ("viko", "min_features"): "viko_min_features",
+    ("viko", "min_mean_intensity"): "viko_min_mean_intensity",
     ("viko", "min_feature_observations"): "viko_min_feature_observations",
     ("viko", "w_co"): "viko_w_co",
     ("viko", "estimate_extrinsics"): "viko_estimate_extrinsics",
