@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <initializer_list>
 
 #include "test_estimator_world.hpp"
 
@@ -104,36 +105,29 @@ TEST(Estimator, FilterImuNoiseInflatesTheWhiteNoiseOnly) {
   EXPECT_THROW(Estimator{c}, std::invalid_argument);
 }
 
+// A VIKO setting refuses each of `refused` and takes `accepted`.
+void expectVikoSettingRange(double VikoConfig::*setting, std::initializer_list<double> refused, double accepted) {
+  EstimatorConfig c = worldConfig(EstimatorMode::kLio);
+  for (double v : refused) {
+    c.viko.*setting = v;
+    EXPECT_THROW(Estimator{c}, std::invalid_argument) << v;
+  }
+  c.viko.*setting = accepted;
+  EXPECT_NO_THROW(Estimator{c});
+}
+
 // The window's stopping rule: a relative cost decrease in (0, 1); no early stop at all is
 // what max_iterations is for.
 TEST(Estimator, VikoFunctionToleranceOutsideZeroOneIsRefused) {
-  EstimatorConfig c = worldConfig(EstimatorMode::kLio);
-  for (double tol : {0.0, -1e-3, 1.0}) {
-    c.viko.function_tolerance = tol;
-    EXPECT_THROW(Estimator{c}, std::invalid_argument) << tol;
-  }
-  c.viko.function_tolerance = 1e-3;
-  EXPECT_NO_THROW(Estimator{c});
+  expectVikoSettingRange(&VikoConfig::function_tolerance, {0.0, -1e-3, 1.0}, 1e-3);
 }
 
 TEST(Estimator, NonPositiveVikoGradientToleranceIsRefused) {
-  EstimatorConfig c = worldConfig(EstimatorMode::kLio);
-  for (double tol : {0.0, -1.0, std::nan("")}) {
-    c.viko.gradient_tolerance = tol;
-    EXPECT_THROW(Estimator{c}, std::invalid_argument) << tol;
-  }
-  c.viko.gradient_tolerance = 100.0;
-  EXPECT_NO_THROW(Estimator{c});
+  expectVikoSettingRange(&VikoConfig::gradient_tolerance, {0.0, -1.0, std::nan("")}, 100.0);
 }
 
 TEST(Estimator, NegativeVikoMinMeanIntensityIsRefused) {
-  EstimatorConfig c = worldConfig(EstimatorMode::kLio);
-  for (double v : {-1.0, std::nan("")}) {
-    c.viko.min_mean_intensity = v;
-    EXPECT_THROW(Estimator{c}, std::invalid_argument) << v;
-  }
-  c.viko.min_mean_intensity = 0.0;
-  EXPECT_NO_THROW(Estimator{c});
+  expectVikoSettingRange(&VikoConfig::min_mean_intensity, {-1.0, std::nan("")}, 0.0);
 }
 
 TEST(Estimator, NegativeVikoPolishIterationsAreRefused) {
