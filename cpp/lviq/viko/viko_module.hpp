@@ -88,8 +88,8 @@ struct VikoConfig {
   /// at the same ATE over a common alignment span (docs/viko.md "Stopping rule").
   double function_tolerance = 1e-3;
   /// A solve also stops before a step once the step along the cost's gradient (max-norm, on the
-  /// manifold) is below this: a frame whose first step already converged skips the second.
-  /// Ceres' default (1e-10) never stops a window's solve (docs/viko.md "One step per frame").
+  /// manifold) is below this. Ceres' default (1e-10) stops none of the window's solves; 300 saves
+  /// 6–22 % of the iterations for up to 3 % of the ATE (docs/viko.md "One step per frame").
   double gradient_tolerance = 1e-10;
   /// s per solve. A time limit makes the result depend on the machine's load (not
   /// deterministic); the iteration cap bounds the time instead unless real time asks for one.
