@@ -176,6 +176,10 @@ def test_repeats_give_the_median_time_and_check_the_trajectories(smoke_dir, tmp_
     assert not any("differ" in n for n in row["notes"]), row["notes"]
     md = (out / "bench.md").read_text()
     assert "3 runs)" in md and "first of 3 runs" in md
+    from lviq.trajectory import read_tum
+
+    kept = read_tum(out / "trajectories" / "smoke_lio.tum")  # the first run's, whose scores the row has
+    assert len(kept) == row["poses"]
 
 
 def test_merged_repeats_say_when_the_trajectories_differ():

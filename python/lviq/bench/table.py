@@ -206,10 +206,12 @@ def bench_scenario(scenario: str, recording_dir: Path, modes: List[str], kiss_ic
     gt = read_tum(recording_dir / "groundtruth.tum")
     methods = list(modes) + ([KISS_ICP] if kiss_icp else [])
     runs: Dict[str, List[BenchRow]] = {m: [] for m in methods}
-    for _ in range(max(1, repeats)):
+    for round_ in range(max(1, repeats)):
+        # The first run's trajectory is kept: the row's scores are the first run's.
+        keep = trajectories if round_ == 0 else None
         for m in methods:
-            runs[m].append(run_kiss_icp(scenario, recording_dir, gt, max_seconds, trajectories) if m == KISS_ICP
-                           else run_mode(scenario, recording_dir, m, gt, max_seconds, trajectories))
+            runs[m].append(run_kiss_icp(scenario, recording_dir, gt, max_seconds, keep) if m == KISS_ICP
+                           else run_mode(scenario, recording_dir, m, gt, max_seconds, keep))
     return [merge_repeats(runs[m]) for m in methods]
 
 
