@@ -111,6 +111,13 @@ void anchorFirstFrame(SlidingWindow& w, const AnalyticTrajectory& traj, double p
   w.addStatePrior(f.id, info);
 }
 
+// Frames 0..frames-1 every dt, the first anchored at the truth.
+void addAnchoredFrames(SlidingWindow& w, const AnalyticTrajectory& traj, int frames, double dt) {
+  addFrame(w, traj, 0.0, 0.0);
+  anchorFirstFrame(w, traj);
+  for (int k = 1; k < frames; ++k) addFrame(w, traj, k * dt, (k - 1) * dt);
+}
+
 // Each error below its bound: position (m), rotation 1e-5 rad, velocity 1e-4 m/s, gyro bias 1e-5,
 // accelerometer bias 1e-4.
 void expectErrorsBelow(const Errors& e, double position) {
@@ -137,9 +144,7 @@ TEST(SlidingWindow, ImuOnlyWithPriorReproducesGroundTruthWhileSliding) {
   const AnalyticTrajectory traj;
   SlidingWindow w(testConfig(5, ceres::DENSE_SCHUR));
   const double dt = 0.2;
-  addFrame(w, traj, 0.0, 0.0);
-  anchorFirstFrame(w, traj);
-  for (int k = 1; k < 5; ++k) addFrame(w, traj, k * dt, (k - 1) * dt);
+  addAnchoredFrames(w, traj, 5, dt);
   const Errors before = maxErrors(w, traj);
   EXPECT_GT(before.p, 0.05);
   ASSERT_TRUE(w.solve().IsSolutionUsable());
@@ -162,9 +167,7 @@ TEST(SlidingWindow, AGradientToleranceAboveTheGradientStopsBeforeTheFirstStep) {
     SlidingWindowConfig config = testConfig(5, ceres::DENSE_SCHUR);
     config.gradient_tolerance = tolerance;
     SlidingWindow w(config);
-    addFrame(w, traj, 0.0, 0.0);
-    anchorFirstFrame(w, traj);
-    for (int k = 1; k < 5; ++k) addFrame(w, traj, k * 0.2, (k - 1) * 0.2);
+    addAnchoredFrames(w, traj, 5, 0.2);
     const Errors before = maxErrors(w, traj);
     const ceres::Solver::Summary summary = w.solve();
     ASSERT_TRUE(summary.IsSolutionUsable());
@@ -230,9 +233,7 @@ TEST(SlidingWindow, ACameraFrameWindowSolvesForTheBodyPosesThroughItsExtrinsic) 
 TEST(SlidingWindow, DroppingTheSecondNewestMergesItsImuInterval) {
   const AnalyticTrajectory traj;
   SlidingWindow w(testConfig(6, ceres::DENSE_SCHUR));
-  addFrame(w, traj, 0.0, 0.0);
-  anchorFirstFrame(w, traj);
-  for (int k = 1; k < 4; ++k) addFrame(w, traj, 0.25 * k, 0.25 * (k - 1));
+  addAnchoredFrames(w, traj, 4, 0.25);
   ASSERT_TRUE(w.solve().IsSolutionUsable());
   w.marginalizeOldest();  // the prior now holds frame 1 (t = 0.25)
   const long feature_frame = w.frame(1).id;  // t = 0.5, about to be dropped
