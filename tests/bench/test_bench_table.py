@@ -16,11 +16,17 @@ pytest.importorskip("lviq.eval")
 pytest.importorskip("kiss_icp")
 
 
+def _smoke_cache(smoke_dir, cache):
+    """`cache` holding the session's smoke recording, so the bench reuses it."""
+    cache.mkdir(exist_ok=True)
+    (cache / "smoke").symlink_to(smoke_dir, target_is_directory=True)
+    return cache
+
+
 @pytest.fixture(scope="module")
 def bench_out(smoke_dir, tmp_path_factory):
     """One `lviq bench` run whose cache holds the session's smoke recording (reused, not re-simulated)."""
-    cache = tmp_path_factory.mktemp("cache")
-    (cache / "smoke").symlink_to(smoke_dir, target_is_directory=True)
+    cache = _smoke_cache(smoke_dir, tmp_path_factory.mktemp("cache"))
     out = tmp_path_factory.mktemp("bench")
     result = CliRunner().invoke(app, ["bench", "--scenarios", "smoke", "--modes", "lio,legs",
                                       "--cache", str(cache), "--out", str(out)])
@@ -159,9 +165,7 @@ def test_repeats_give_the_median_time_and_check_the_trajectories(smoke_dir, tmp_
     and the table gives the range."""
     import numpy as np
 
-    cache = tmp_path / "cache"
-    cache.mkdir()
-    (cache / "smoke").symlink_to(smoke_dir, target_is_directory=True)
+    cache = _smoke_cache(smoke_dir, tmp_path / "cache")
     out = tmp_path / "bench"
     result = CliRunner().invoke(app, ["bench", "--scenarios", "smoke", "--modes", "lio", "--no-kiss-icp",
                                       "--repeats", "3", "--max-seconds", "4", "--cache", str(cache),
