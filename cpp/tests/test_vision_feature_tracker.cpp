@@ -255,6 +255,32 @@ TEST(VisionFeatureTracker, DeterministicAndResettable) {
   EXPECT_EQ(after.tracked_from_previous, 0);
 }
 
+// The tracker keeps its image buffers (pyramids, equalised images, masks) from frame to frame:
+// after reset() what they held before must not show in the tracks.
+TEST(VisionFeatureTracker, AfterResetTracksAsAFreshTracker) {
+  const cv::Mat other = texturedImage(640, 480, 11);
+  const cv::Mat a = texturedImage(640, 480, 5);
+  const std::vector<cv::Mat> lefts = {a, shifted(a, 1.3, 0.7), shifted(a, 2.9, 1.1), shifted(a, 4.0, 2.2)};
+  StereoFeatureTracker used(pinhole(), pinhole(), rig()), fresh(pinhole(), pinhole(), rig());
+  for (int k = 0; k < 3; ++k) used.track(0.05 * k, shifted(other, k, 0), shifted(other, k - 6, 0));
+  used.reset();
+  for (size_t k = 0; k < lefts.size(); ++k) {
+    const double t = 1.0 + 0.05 * static_cast<double>(k);
+    const StereoFrameTracks& u = used.track(t, lefts[k], shifted(lefts[k], -5, 0));
+    const StereoFrameTracks& f = fresh.track(t, lefts[k], shifted(lefts[k], -5, 0));
+    ASSERT_EQ(u.size(), f.size()) << "frame " << k;
+    EXPECT_EQ(u.tracked_from_previous, f.tracked_from_previous);
+    EXPECT_EQ(u.track_lengths, f.track_lengths);
+    EXPECT_EQ(u.has_right, f.has_right);
+    EXPECT_EQ(u.is_keyframe, f.is_keyframe);
+    for (size_t i = 0; i < u.size(); ++i) {
+      EXPECT_EQ(u.left_pixels[i], f.left_pixels[i]);
+      if (u.has_right[i]) EXPECT_EQ(u.right_pixels[i], f.right_pixels[i]);
+    }
+  }
+  EXPECT_GT(fresh.last().tracked_from_previous, 50);
+}
+
 TEST(VisionFeatureTracker, RejectsImagesThatDoNotFitTheCamera) {
   StereoFeatureTracker tracker(pinhole(), pinhole(), rig());
   EXPECT_THROW(tracker.track(0.0, cv::Mat(480, 600, CV_8UC1), cv::Mat()), std::invalid_argument);

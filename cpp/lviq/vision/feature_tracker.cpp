@@ -91,7 +91,7 @@ StereoFeatureTracker::StereoFeatureTracker(PinholeRadtanCamera left, PinholeRadt
 }
 
 void StereoFeatureTracker::reset() {
-  previous_pyramid_.clear();
+  has_previous_ = false;
   features_.clear();
   keyframe_ids_.clear();
   keyframe_normalized_.clear();
@@ -119,25 +119,26 @@ double StereoFeatureTracker::epipolarDistance(const Vec2& left_normalized, const
 const StereoFrameTracks& StereoFeatureTracker::track(double timestamp, const cv::Mat& raw_left, const cv::Mat& raw_right) {
   checkImage(raw_left, left_camera_, "left");
   if (!raw_right.empty()) checkImage(raw_right, right_camera_, "right");
-  // New buffers: equalising into the callers' images would change them.
-  cv::Mat left, right;
+  // Own buffers: equalising into the callers' images would change them.
+  cv::Mat left = raw_left, right = raw_right;
   if (options_.equalize) {
-    cv::equalizeHist(raw_left, left);
-    if (!raw_right.empty()) cv::equalizeHist(raw_right, right);
-  } else {
-    left = raw_left;
-    right = raw_right;
+    cv::equalizeHist(raw_left, equalized_left_);
+    left = equalized_left_;
+    if (!raw_right.empty()) {
+      cv::equalizeHist(raw_right, equalized_right_);
+      right = equalized_right_;
+    }
   }
-  std::vector<cv::Mat> pyramid;
-  cv::buildOpticalFlowPyramid(left, pyramid, cv::Size(options_.window_size, options_.window_size),
+  cv::buildOpticalFlowPyramid(left, pyramid_, cv::Size(options_.window_size, options_.window_size),
                               options_.pyramid_max_level);
-  trackFromPrevious(pyramid);
+  trackFromPrevious(pyramid_);
   for (int& length : features_.lengths) ++length;
   keepMinimumDistance();
   const int tracked = static_cast<int>(features_.points.size());
   detectNewCorners(left);
-  matchRight(pyramid, right);
-  previous_pyramid_ = std::move(pyramid);
+  matchRight(pyramid_, right);
+  std::swap(previous_pyramid_, pyramid_);  // the old previous pyramid's buffers take the next image
+  has_previous_ = true;
 
   frame_ = StereoFrameTracks{};
   frame_.timestamp = timestamp;
@@ -159,7 +160,7 @@ const StereoFrameTracks& StereoFeatureTracker::track(double timestamp, const cv:
 }
 
 void StereoFeatureTracker::trackFromPrevious(const std::vector<cv::Mat>& pyramid) {
-  if (previous_pyramid_.empty() || features_.points.empty()) return;
+  if (!has_previous_ || features_.points.empty()) return;
   std::vector<cv::Point2f> next;
   const std::vector<uint8_t> status =
       trackForwardBackward(previous_pyramid_, pyramid, features_.points, next, options_,
@@ -183,7 +184,9 @@ void StereoFeatureTracker::keepMinimumDistance() {
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(),
                    [&](size_t a, size_t b) { return features_.lengths[a] > features_.lengths[b]; });
-  cv::Mat free(left_camera_.height(), left_camera_.width(), CV_8UC1, cv::Scalar(255));
+  cv::Mat& free = free_mask_;
+  free.create(left_camera_.height(), left_camera_.width(), CV_8UC1);
+  free.setTo(cv::Scalar(255));
   std::vector<uint8_t> keep(points.size(), 0);
   for (size_t i : order) {
     const cv::Point pixel(cvRound(points[i].x), cvRound(points[i].y));
@@ -213,8 +216,7 @@ void StereoFeatureTracker::matchRight(const std::vector<cv::Mat>& left_pyramid, 
     features_.disparity.assign(n, kNoDisparity);
     return;
   }
-  std::vector<cv::Mat> right_pyramid;
-  cv::buildOpticalFlowPyramid(right, right_pyramid, cv::Size(options_.window_size, options_.window_size),
+  cv::buildOpticalFlowPyramid(right, right_pyramid_, cv::Size(options_.window_size, options_.window_size),
                               options_.pyramid_max_level);
   const cv::Size size(right_camera_.width(), right_camera_.height());
   // Close points have large disparities that the pyramid alone does not reach: tracked
@@ -225,7 +227,7 @@ void StereoFeatureTracker::matchRight(const std::vector<cv::Mat>& left_pyramid, 
     std::vector<cv::Point2f> from, moved = guess;
     for (size_t i : which) from.push_back(features_.points[i]);
     const std::vector<uint8_t> status =
-        trackForwardBackward(left_pyramid, right_pyramid, from, moved, options_, size, true, levels);
+        trackForwardBackward(left_pyramid, right_pyramid_, from, moved, options_, size, true, levels);
     for (size_t k = 0; k < which.size(); ++k) {
       if (!status[k]) continue;
       const size_t i = which[k];

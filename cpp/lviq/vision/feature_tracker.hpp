@@ -90,7 +90,15 @@ class StereoFeatureTracker {
   PinholeRadtanCamera left_camera_, right_camera_;
   Eigen::Matrix3d essential_;  // x_lᵀ E x_r = 0
   FeatureTrackerOptions options_;
-  std::vector<cv::Mat> previous_pyramid_;
+  // Image buffers kept from frame to frame: OpenCV writes into a buffer of the right size
+  // instead of allocating one, and a fresh allocation of this size is fresh pages from the
+  // kernel, faulted in and zeroed, on the worker thread (docs/viko.md "The tracker's buffers").
+  std::vector<cv::Mat> pyramid_;           // the current left image's (the frame before last's buffers)
+  std::vector<cv::Mat> previous_pyramid_;  // the last frame's left image's, valid when has_previous_
+  std::vector<cv::Mat> right_pyramid_;
+  cv::Mat equalized_left_, equalized_right_;
+  cv::Mat free_mask_;  // keepMinimumDistance()
+  bool has_previous_ = false;
   Features features_;
   std::vector<cv::Point2f> right_points_;  // of the current frame, parallel to features_
   std::vector<uint8_t> right_ok_;
