@@ -184,3 +184,27 @@ def test_resolved_config_carries_every_core_value(recording, tmp_path):
         assert getattr(getattr(full, section), name) is not None, attr
     assert full.map.voxel_size == pytest.approx(_core.EstimatorConfig().map_voxel_size)
     assert load_config_file(dump_config(full, tmp_path / "c.yaml")) == full
+
+
+def test_an_euroc_folders_own_calibration_enters_the_config(tmp_path):
+    """The folder reader calibrates from mav0/cam*/sensor.yaml: the estimator's config must hold
+    the same cameras and extrinsics (before, it held none unless --preset was given, so VIKO
+    did not run on an EuRoC folder), not the euroc preset's values."""
+    mav = tmp_path / "mav0"
+    (mav / "imu0").mkdir(parents=True)
+    (mav / "imu0" / "data.csv").write_text("#timestamp [ns],w_x,w_y,w_z,a_x,a_y,a_z\n1000000000,0,0,0,0,0,9.81\n")
+    for cam, (tx, fx) in {"cam0": (0.01, 400.0), "cam1": (0.12, 402.0)}.items():
+        (mav / cam).mkdir()
+        (mav / cam / "data.csv").write_text("#timestamp [ns],filename\n")
+        T = [1, 0, 0, tx, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]
+        (mav / cam / "sensor.yaml").write_text(
+            "%YAML:1.0\nsensor_type: camera\nT_BS:\n  cols: 4\n  rows: 4\n"
+            f"  data: {T}\nrate_hz: 20\nresolution: [640, 400]\ncamera_model: pinhole\n"
+            f"intrinsics: [{fx}, {fx + 1}, 320.5, 200.5]\ndistortion_model: radial-tangential\n"
+            "distortion_coefficients: [0.01, -0.002, 0.0, 0.0]\n")
+    cfg, preset = build_config(tmp_path, mode="vio")
+    assert cfg.preset == "euroc" and preset.name == "euroc"
+    assert cfg.cameras["cam0"].intrinsics == [400.0, 401.0, 320.5, 200.5]
+    assert cfg.cameras["cam1"].width == 640 and cfg.cameras["cam1"].height == 400
+    assert cfg.extrinsics.T_imu_cam0[0][3] == pytest.approx(0.01)
+    assert cfg.extrinsics.T_imu_cam1[0][3] == pytest.approx(0.12)

@@ -17,8 +17,8 @@ from .measurements import CameraInfo, GroundTruthPose, ImuSample, JointState, Li
 from .presets import Preset, available_presets, load_preset, resolve_preset
 from .report import ReadReport, RecordingError
 
-__all__ = ["open", "Preset", "load_preset", "available_presets", "ReadReport", "RecordingError",
-           "ImuSample", "LidarScan", "StereoFrame", "CameraInfo", "JointState", "GroundTruthPose"]
+__all__ = ["open", "recording_preset", "Preset", "load_preset", "available_presets", "ReadReport",
+           "RecordingError", "ImuSample", "LidarScan", "StereoFrame", "CameraInfo", "JointState", "GroundTruthPose"]
 
 
 def open(path: Union[str, Path], preset: Union[str, Path, Preset, None] = None,
@@ -45,3 +45,17 @@ def open(path: Union[str, Path], preset: Union[str, Path, Preset, None] = None,
         return (EurocRecording if storage == "euroc" else CearRecording)(path, p, window)
     p, calib = resolve_preset(preset, path)
     return Recording(path, p, topics, calib, window)
+
+
+def recording_preset(path: Union[str, Path], preset: Union[str, Path, Preset, None] = None) -> Optional[Preset]:
+    """The preset (calibration applied) `open(path, preset)` reads the recording with: for an
+    EuRoC folder its `sensor.yaml` files over the asked preset (else `euroc`), for a CEAR
+    folder the asked preset (else `cheetah_cear`), for a bag a `calibration.yaml` beside it over
+    the asked preset; None when neither is known. Raises RecordingError as `open` does."""
+    path = Path(path).expanduser()
+    from .source import storage_of
+
+    if path.is_dir() and storage_of(path) in ("euroc", "cear"):  # folders: files beside a bag are not read here
+        with open(path, preset) as rec:
+            return rec.preset
+    return resolve_preset(preset, path)[0]

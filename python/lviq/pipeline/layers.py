@@ -17,7 +17,8 @@ from typing import Iterable, Optional, Tuple
 import yaml
 from pydantic import BaseModel, ValidationError
 
-from lviq.datasets.presets import Preset, available_presets, load_preset, resolve_preset
+from lviq.datasets import recording_preset
+from lviq.datasets.presets import Preset, available_presets, load_preset
 
 from .config import MODES, ConfigError, PipelineConfig
 
@@ -134,8 +135,8 @@ def build_config(recording=None, preset: Optional[str] = None, config_file=None,
         raise ConfigError(f"unknown mode {top['mode']!r}; modes: {', '.join(MODES)}")
 
     asked = top.get("preset")
-    if recording is not None:
-        found, _calibration = resolve_preset(asked, Path(recording).expanduser())
+    if recording is not None:  # what the reader will use: a folder's own calibration files too
+        found = recording_preset(recording, asked)
     else:
         found = load_preset(asked) if asked is not None else None
     base = preset_layer(found)
