@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -92,3 +93,18 @@ def test_nothing_estimated_is_an_error_that_still_writes_the_config(smoke_dir, t
     assert code == 1
     assert stderr.strip().splitlines()[-1].startswith("lviq run: error: nothing was estimated")
     assert (tmp_path / "config.yaml").is_file() and not (tmp_path / "trajectory.tum").exists()
+
+
+NAV2_BAG = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "evo_reference" / "nav2_turtlebot.mcap"
+
+
+@pytest.mark.skipif(not NAV2_BAG.is_file(), reason=f"shared data absent: no {NAV2_BAG}")
+def test_a_recording_without_imu_says_so(tmp_path):
+    """A real bag with no IMU topic (odometry and tf only): not "not enough data at rest" but
+    that no IMU sample came, and which topics were read."""
+    code, stdout, stderr = _run(NAV2_BAG, "-o", tmp_path)
+    assert code == 1
+    last = stderr.strip().splitlines()[-1]
+    assert last.startswith("lviq run: error: nothing was estimated")
+    assert "received no IMU sample" in last and "topics read: none" in last
+    assert "Traceback" not in stdout + stderr

@@ -157,8 +157,16 @@ class RunResult:
         """Everything the summary should say went wrong or was cut short, one line each."""
         lines = [f"stopped early: {self.stopped_by}"] if self.stopped_by else []
         if not self.initialized:
-            lines.append("the estimator never initialised (not enough IMU data at rest?)")
+            lines.append(self._not_initialised())
         return lines + self.sensors.problems() + self.core_problems() + self.report.summary_lines()
+
+    def _not_initialised(self) -> str:
+        if self.core_counters.get("imu", 1) > 0:
+            return "the estimator never initialised (not enough IMU data at rest?)"
+        roles = getattr(self.report, "roles", None) or {}
+        read = ", ".join(f"{role} {topic}" for role, topic in sorted(roles.items())) or "none"
+        return ("the estimator never initialised: it received no IMU sample (topics read: " + read +
+                "; a preset names the IMU topic, `lviq info RECORDING` lists the topics)")
 
     def core_problems(self) -> List[str]:
         """What the estimator dropped or could not do, from its counters and health records."""
