@@ -52,10 +52,10 @@ def recording_preset(path: Union[str, Path], preset: Union[str, Path, Preset, No
     EuRoC folder its `sensor.yaml` files over the asked preset (else `euroc`), for a CEAR
     folder the asked preset (else `cheetah_cear`), for a bag a `calibration.yaml` beside it over
     the asked preset; None when neither is known. Raises RecordingError as `open` does."""
-    path = Path(path).expanduser()
     from .source import storage_of
 
-    if path.is_dir() and storage_of(path) in ("euroc", "cear"):  # folders: files beside a bag are not read here
+    path = Path(path).expanduser()
+    if path.is_dir() and storage_of(path) in ("euroc", "cear"):  # a folder reader calibrates itself
         with open(path, preset) as rec:
             return rec.preset
     return resolve_preset(preset, path)[0]
