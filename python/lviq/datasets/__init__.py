@@ -52,10 +52,13 @@ def recording_preset(path: Union[str, Path], preset: Union[str, Path, Preset, No
     EuRoC folder its `sensor.yaml` files over the asked preset (else `euroc`), for a CEAR
     folder the asked preset (else `cheetah_cear`), for a bag a `calibration.yaml` beside it over
     the asked preset; None when neither is known. Raises RecordingError as `open` does."""
+    from .cear import cear_preset
+    from .euroc import euroc_preset
     from .source import storage_of
 
     path = Path(path).expanduser()
-    if path.is_dir() and storage_of(path) in ("euroc", "cear"):  # a folder reader calibrates itself
-        with open(path, preset) as rec:
-            return rec.preset
+    storage = storage_of(path) if path.is_dir() else None
+    if storage in ("euroc", "cear"):
+        p = load_preset(preset) if preset is not None else None
+        return euroc_preset(path, p) if storage == "euroc" else cear_preset(p)
     return resolve_preset(preset, path)[0]

@@ -57,12 +57,17 @@ def _stamp_of_name(name: str) -> Optional[float]:
     return int(head) * 1e-6 if head.isdigit() else None
 
 
+def cear_preset(preset: Optional[Preset] = None) -> Preset:
+    """The preset a CEAR folder is read with: `preset`, default `cheetah_cear`."""
+    return preset or load_preset("cheetah_cear")
+
+
 class CearRecording(FolderRecording):
     """Iterate for measurements; `report`, `preset`, `roles`, `duration` as for a bag `Recording`."""
 
     def __init__(self, path: Path, preset: Optional[Preset] = None, window: float = 0.5):
         self.path, self.window = path, window
-        self.preset = preset or load_preset("cheetah_cear")
+        self.preset = cear_preset(preset)
         self.calibration = None
         self.report = ReadReport(str(path), "cear")
         self.static_transforms: dict = {}

@@ -65,16 +65,48 @@ def _sec(ns: str) -> float:
     return n // 1_000_000_000 + (n % 1_000_000_000) * 1e-9
 
 
+def euroc_root(path: Path) -> Path:
+    """The folder holding imu0/, cam0/, ...: `path/mav0` when there is one, else `path`."""
+    return path / "mav0" if (path / "mav0").is_dir() else path
+
+
+def euroc_preset(path: Path, preset: Optional[Preset] = None) -> Preset:
+    """The preset an EuRoC folder is read with: its cam*/ and imu0/ sensor.yaml files over
+    `preset` (default `euroc`)."""
+    root = euroc_root(path)
+    data = (preset or load_preset("euroc")).model_dump()
+    for cam in ("cam0", "cam1"):
+        f = root / cam / "sensor.yaml"
+        if not f.is_file():
+            continue
+        y = read_sensor_yaml(f)
+        T = np.asarray(y["T_BS"]["data"], dtype=np.float64).reshape(4, 4)
+        data["extrinsics"][f"T_imu_{cam}"] = T.tolist()
+        model = {"radial-tangential": "radtan"}.get(y.get("distortion_model"), y.get("distortion_model"))
+        data["cameras"][cam] = {"width": y["resolution"][0], "height": y["resolution"][1],
+                                "intrinsics": y["intrinsics"], "distortion_model": model,
+                                "distortion": y["distortion_coefficients"]}
+    f = root / "imu0" / "sensor.yaml"
+    if f.is_file():
+        y = read_sensor_yaml(f)
+        n = data["noise"]
+        n.update(imu_rate_hz=y.get("rate_hz"), gyro_noise_density=y.get("gyroscope_noise_density"),
+                 gyro_random_walk=y.get("gyroscope_random_walk"),
+                 accel_noise_density=y.get("accelerometer_noise_density"),
+                 accel_random_walk=y.get("accelerometer_random_walk"))
+    return Preset.model_validate(data)
+
+
 class EurocRecording(FolderRecording):
     """Iterate for measurements; `report`, `preset`, `duration` as for a bag `Recording`."""
 
     def __init__(self, path: Path, preset: Optional[Preset] = None, window: float = 0.5):
-        self.root = path / "mav0" if (path / "mav0").is_dir() else path
+        self.root = euroc_root(path)
         if not (self.root / "imu0" / "data.csv").is_file():
             raise RecordingError(f"{path}: an EuRoC folder needs mav0/imu0/data.csv")
         self.path, self.window = path, window
         self.calibration = self.root
-        self.preset = self._calibrated(preset or load_preset("euroc"))
+        self.preset = euroc_preset(path, preset)
         self.report = ReadReport(str(path), "euroc")
         self.cams = [c for c in ("cam0", "cam1") if (self.root / c / "data.csv").is_file()]
         self.gt_file, self.gt_kind = _find_ground_truth(self.root)
@@ -102,29 +134,6 @@ class EurocRecording(FolderRecording):
             with open(self.gt_file, encoding="utf-8") as f:
                 self.report.topics[self._gt_name()].indexed = sum(
                     1 for line in f if line.strip() and not line.lstrip().startswith("#"))
-
-    def _calibrated(self, preset: Preset) -> Preset:
-        data = preset.model_dump()
-        for cam in ("cam0", "cam1"):
-            f = self.root / cam / "sensor.yaml"
-            if not f.is_file():
-                continue
-            y = read_sensor_yaml(f)
-            T = np.asarray(y["T_BS"]["data"], dtype=np.float64).reshape(4, 4)
-            data["extrinsics"][f"T_imu_{cam}"] = T.tolist()
-            model = {"radial-tangential": "radtan"}.get(y.get("distortion_model"), y.get("distortion_model"))
-            data["cameras"][cam] = {"width": y["resolution"][0], "height": y["resolution"][1],
-                                    "intrinsics": y["intrinsics"], "distortion_model": model,
-                                    "distortion": y["distortion_coefficients"]}
-        f = self.root / "imu0" / "sensor.yaml"
-        if f.is_file():
-            y = read_sensor_yaml(f)
-            n = data["noise"]
-            n.update(imu_rate_hz=y.get("rate_hz"), gyro_noise_density=y.get("gyroscope_noise_density"),
-                     gyro_random_walk=y.get("gyroscope_random_walk"),
-                     accel_noise_density=y.get("accelerometer_noise_density"),
-                     accel_random_walk=y.get("accelerometer_random_walk"))
-        return Preset.model_validate(data)
 
     def camera_info(self, cam: str) -> Optional[CameraInfo]:
         c = self.preset.cameras.get(cam)
