@@ -79,9 +79,9 @@ Estimator::Estimator(EstimatorConfig config, std::optional<RobotModel> robot, st
   }
 }
 
-Estimator::~Estimator() {
-  if (front_end_.valid()) front_end_.wait();  // the worker uses viko_'s tracker
-}
+// front_end_worker_, the last member, is destroyed first: its queued frames are tracked
+// while viko_ is still there.
+Estimator::~Estimator() = default;
 
 void Estimator::noteTime(double t) { newest_time_ = std::max(newest_time_, t); }
 
@@ -155,11 +155,11 @@ void Estimator::addStereo(double t, const cv::Mat& left, const cv::Mat& right) {
   const cv::Mat l = left.clone(), r = right.clone();
   const Pose T_left_right = config_.T_imu_cam0.inverse() * config_.T_imu_cam1;
   VikoModule* viko = viko_.get();
-  front_end_ = std::async(std::launch::async, [viko, previous = front_end_, t, l, r, T_left_right]() {
-                 if (previous.valid()) previous.wait();
-                 return viko->track(t, l, r, T_left_right);
-               }).share();
-  frame_queue_.push_back(QueuedFrame{t, front_end_});  // in time order: later than the last one
+  // The front end's thread takes the frames in arrival order, so each is tracked from the one before.
+  auto job = std::make_shared<std::packaged_task<TrackedFrame()>>(
+      [viko, t, l, r, T_left_right]() { return viko->track(t, l, r, T_left_right); });
+  frame_queue_.push_back(QueuedFrame{t, job->get_future().share()});  // in time order: later than the last one
+  front_end_worker_.submit([job]() { (*job)(); });
   noteTime(t);
   process(newest_time_ - config_.max_latency);
 }

@@ -40,6 +40,7 @@
 #include "lviq/estimator/estimator_config.hpp"
 #include "lviq/estimator/joint_history.hpp"
 #include "lviq/liko/liko.hpp"
+#include "lviq/threading/background_worker.hpp"
 #include "lviq/vision/camera_model.hpp"
 
 namespace lviq {
@@ -135,8 +136,6 @@ class Estimator {
   std::unique_ptr<VikoModule> viko_;  ///< null without VIKO (mode or no cameras)
   std::string viko_off_reason_;       ///< why, in a camera mode
   StereoFrameTracks last_tracks_;
-  /// The front end of the newest frame given (each waits for the one before: frame order).
-  std::shared_future<TrackedFrame> front_end_;
   double last_front_end_time_ = -1e300;
   int image_width_ = 0, image_height_ = 0;
 
@@ -152,6 +151,9 @@ class Estimator {
   std::map<std::string, std::vector<double>> timings_;
   EstimatorCounters counters_;
   std::vector<Vec3> last_scan_world_;
+  /// Runs the front end of each frame given, in order (declared last: its jobs use viko_, so
+  /// it stops first).
+  BackgroundWorker front_end_worker_;
 };
 
 }  // namespace lviq

@@ -22,7 +22,7 @@
 #include <vector>
 
 #include "lviq/lidar/deskew.hpp"
-#include "lviq/voxelmap/background_worker.hpp"
+#include "lviq/threading/background_worker.hpp"
 #include "lviq/voxelmap/chunk_pool.hpp"
 #include "lviq/voxelmap/voxel_key.hpp"
 #include "lviq/voxelmap/voxel_octree.hpp"

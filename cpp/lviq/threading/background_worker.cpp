@@ -1,4 +1,4 @@
-#include "lviq/voxelmap/background_worker.hpp"
+#include "lviq/threading/background_worker.hpp"
 
 #include <utility>
 
@@ -9,7 +9,7 @@ BackgroundWorker::BackgroundWorker() : thread_([this] { loop(); }) {}
 BackgroundWorker::~BackgroundWorker() {
   {
     std::unique_lock<std::mutex> lock(mutex_);
-    cv_.wait(lock, [this] { return !job_ && !running_; });
+    cv_.wait(lock, [this] { return jobs_.empty() && !running_; });
     stop_ = true;
   }
   cv_.notify_all();
@@ -17,31 +17,31 @@ BackgroundWorker::~BackgroundWorker() {
 }
 
 void BackgroundWorker::submit(std::function<void()> job) {
-  std::unique_lock<std::mutex> lock(mutex_);
-  cv_.wait(lock, [this] { return !job_ && !running_; });
-  job_ = std::move(job);
-  lock.unlock();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    jobs_.push_back(std::move(job));
+  }
   cv_.notify_all();
 }
 
 void BackgroundWorker::wait() {
   std::unique_lock<std::mutex> lock(mutex_);
-  cv_.wait(lock, [this] { return !job_ && !running_; });
+  cv_.wait(lock, [this] { return jobs_.empty() && !running_; });
   if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
 }
 
 bool BackgroundWorker::busy() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return job_ || running_;
+  return !jobs_.empty() || running_;
 }
 
 void BackgroundWorker::loop() {
   std::unique_lock<std::mutex> lock(mutex_);
   while (true) {
-    cv_.wait(lock, [this] { return stop_ || job_; });
-    if (stop_) return;
-    std::function<void()> job = std::move(job_);
-    job_ = nullptr;
+    cv_.wait(lock, [this] { return stop_ || !jobs_.empty(); });
+    if (jobs_.empty()) return;  // stop_, and nothing left to run
+    std::function<void()> job = std::move(jobs_.front());
+    jobs_.pop_front();
     running_ = true;
     lock.unlock();
     std::exception_ptr error;
@@ -51,7 +51,7 @@ void BackgroundWorker::loop() {
       error = std::current_exception();
     }
     lock.lock();
-    if (error) error_ = error;
+    if (error && !error_) error_ = error;
     running_ = false;
     cv_.notify_all();
   }
