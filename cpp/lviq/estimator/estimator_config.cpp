@@ -87,6 +87,8 @@ void EstimatorConfig::validate() const {
   }
   if (!(viko.gradient_tolerance > 0.0)) fail("viko.gradient_tolerance must be > 0");
   if (!(viko.min_mean_intensity >= 0.0)) fail("viko.min_mean_intensity must be >= 0");
+  if (viko.tracker.window_size < 3) fail("viko.klt_window must be >= 3 px");
+  if (viko.tracker.pyramid_max_level < 0) fail("viko.klt_levels must be >= 0");
   const InitialUncertainty& u = initial;
   for (double s : {u.position, u.attitude, u.velocity, u.gyro_bias, u.accel_bias, u.gravity, u.extrinsic_rotation,
                    u.extrinsic_translation, u.camera_rotation, u.camera_translation}) {

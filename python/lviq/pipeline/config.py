@@ -104,6 +104,8 @@ class VikoSection(_Section):
     gradient_tolerance: Optional[PositiveFloat] = Field(
         None, description="a solve stops before a step when the step along the gradient (max-norm) is below this")
     max_features: Optional[PositiveInt] = Field(None, description="features tracked per frame")
+    klt_window: Optional[int] = Field(None, ge=3, description="KLT window (px)")
+    klt_levels: Optional[NonNegativeInt] = Field(None, description="KLT pyramid levels above the image")
     min_features: Optional[PositiveInt] = Field(None, description="fewer tracked features: frame not used")
     min_mean_intensity: Optional[float] = Field(
         None, ge=0, description="left images of a lower mean grey level are not tracked (0: every frame)")
@@ -203,6 +205,8 @@ CORE_FIELDS = {
     ("viko", "function_tolerance"): "viko_function_tolerance",
     ("viko", "gradient_tolerance"): "viko_gradient_tolerance",
     ("viko", "max_features"): "viko_max_features",
+    ("viko", "klt_window"): "viko_klt_window",
+    ("viko", "klt_levels"): "viko_klt_levels",
     ("viko", "min_features"): "viko_min_features",
     ("viko", "min_mean_intensity"): "viko_min_mean_intensity",
     ("viko", "min_feature_observations"): "viko_min_feature_observations",
