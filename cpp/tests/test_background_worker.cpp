@@ -1,6 +1,6 @@
 // BackgroundWorker: jobs run one at a time on one thread, in the order submitted, while the
 // caller goes on; wait() returns when all are done and rethrows a job's exception; the
-// destructor runs what is still queued.
+// destructor runs what is still queued. The workers' threads carry their names.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -9,10 +9,13 @@
 #include <mutex>
 #include <set>
 #include <stdexcept>
+#include <string>
 #include <thread>
 #include <vector>
 
 #include "lviq/threading/background_worker.hpp"
+#include "lviq/threading/chunk_pool.hpp"
+#include "lviq/threading/thread_name.hpp"
 
 namespace lviq {
 namespace {
@@ -81,6 +84,37 @@ TEST(BackgroundWorker, TheDestructorRunsTheQueuedJobs) {
     }
   }
   EXPECT_EQ(ran.load(), 20);
+}
+
+TEST(ThreadName, TheWorkersThreadsCarryTheirNames) {
+#if defined(__linux__)
+  std::string seen;
+  {
+    BackgroundWorker worker("lviq-test-job");
+    worker.submit([&] { seen = thisThreadName(); });
+    worker.wait();
+  }
+  EXPECT_EQ(seen, "lviq-test-job");
+  const std::string original = thisThreadName();
+  nameThisThread("lviq-test-main");
+  EXPECT_EQ(thisThreadName(), "lviq-test-main");
+  std::mutex m;
+  std::condition_variable cv;
+  std::set<std::string> names;
+  ChunkPool pool(1, "lviq-test-chunks");
+  // Two chunks, each held until both threads have taken one, so that the helper runs one.
+  pool.run(2, 1, [&](std::size_t, std::size_t) {
+    std::unique_lock<std::mutex> lock(m);
+    names.insert(thisThreadName());
+    cv.notify_all();
+    cv.wait_for(lock, std::chrono::seconds(10), [&] { return names.size() >= 2; });
+  });
+  EXPECT_EQ(names.count("lviq-test-chunk"), 1u) << "15 characters are kept";
+  EXPECT_EQ(names.count("lviq-test-main"), 1u);
+  nameThisThread(original);
+#else
+  GTEST_SKIP() << "thread names are set on Linux only";
+#endif
 }
 
 }  // namespace

@@ -8,12 +8,12 @@
 #include <thread>
 #include <vector>
 
-#include "lviq/voxelmap/chunk_pool.hpp"
+#include "lviq/threading/chunk_pool.hpp"
 
 namespace lviq {
 namespace {
 
-TEST(VoxelMapChunkPool, EveryIndexRunsOnceWhateverTheHelpersAndChunks) {
+TEST(ChunkPool, EveryIndexRunsOnceWhateverTheHelpersAndChunks) {
   for (int helpers : {0, 1, 3}) {
     ChunkPool pool(helpers);
     EXPECT_EQ(pool.helpers(), helpers);
@@ -31,7 +31,7 @@ TEST(VoxelMapChunkPool, EveryIndexRunsOnceWhateverTheHelpersAndChunks) {
   }
 }
 
-TEST(VoxelMapChunkPool, TheCallerDoesWhatAStalledHelperHasNotTaken) {
+TEST(ChunkPool, TheCallerDoesWhatAStalledHelperHasNotTaken) {
   // A helper that gets a chunk stalls in it (as if descheduled) until the caller has done every
   // other chunk: with a static split the caller would wait for the helper's share instead, and
   // the stall would time out.
@@ -60,7 +60,7 @@ TEST(VoxelMapChunkPool, TheCallerDoesWhatAStalledHelperHasNotTaken) {
   }
 }
 
-TEST(VoxelMapChunkPool, RethrowsABodysExceptionAndStaysUsable) {
+TEST(ChunkPool, RethrowsABodysExceptionAndStaysUsable) {
   ChunkPool pool(2);
   EXPECT_THROW(pool.run(1000, 10, [](std::size_t b, std::size_t) {
                  if (b == 500) throw std::runtime_error("chunk 50");

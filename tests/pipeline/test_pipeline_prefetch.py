@@ -74,3 +74,12 @@ def test_the_reader_runs_nicer_than_the_consumer():
     (reader,) = list(Prefetch(source()))
     assert reader == min(19, before + READER_NICENESS)
     assert niceness() == before  # the consumer (and the process) keep theirs
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="thread names are set on Linux only")
+def test_the_reader_thread_is_named_for_the_operating_system():
+    def source():  # evaluated on the reader's thread
+        with open(f"/proc/self/task/{threading.get_native_id()}/comm") as f:
+            yield f.read().strip()
+
+    assert list(Prefetch(source())) == ["lviq-reader"]

@@ -153,7 +153,7 @@ class Estimator {
   std::vector<Vec3> last_scan_world_;
   /// Runs the front end of each frame given, in order (declared last: its jobs use viko_, so
   /// it stops first).
-  BackgroundWorker front_end_worker_;
+  BackgroundWorker front_end_worker_{"lviq-front-end"};
 };
 
 }  // namespace lviq

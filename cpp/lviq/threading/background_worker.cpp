@@ -2,9 +2,15 @@
 
 #include <utility>
 
+#include "lviq/threading/thread_name.hpp"
+
 namespace lviq {
 
-BackgroundWorker::BackgroundWorker() : thread_([this] { loop(); }) {}
+BackgroundWorker::BackgroundWorker(const std::string& name)
+    : thread_([this, name] {
+        nameThisThread(name);
+        loop();
+      }) {}
 
 BackgroundWorker::~BackgroundWorker() {
   {

@@ -9,13 +9,15 @@
 #include <exception>
 #include <functional>
 #include <mutex>
+#include <string>
 #include <thread>
 
 namespace lviq {
 
 class BackgroundWorker {
  public:
-  BackgroundWorker();
+  /// `name`: the thread's name for the operating system (nameThisThread).
+  explicit BackgroundWorker(const std::string& name = "lviq-worker");
   /// Runs the jobs still queued, then stops the thread.
   ~BackgroundWorker();
   BackgroundWorker(const BackgroundWorker&) = delete;

@@ -40,7 +40,8 @@ VoxelMap::VoxelMap(VoxelMapConfig config)
       shards_(kNumShards),
       dirty_(kNumShards),
       by_shard_(kNumShards),
-      pool_(config_.num_threads - 1) {}
+      pool_(config_.num_threads - 1, "lviq-map-match"),
+      background_("lviq-map-refit") {}
 
 VoxelMap::~VoxelMap() {
   try {

@@ -23,7 +23,7 @@
 
 #include "lviq/lidar/deskew.hpp"
 #include "lviq/threading/background_worker.hpp"
-#include "lviq/voxelmap/chunk_pool.hpp"
+#include "lviq/threading/chunk_pool.hpp"
 #include "lviq/voxelmap/voxel_key.hpp"
 #include "lviq/voxelmap/voxel_octree.hpp"
 

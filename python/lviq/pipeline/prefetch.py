@@ -17,6 +17,19 @@ _DONE = object()
 READER_NICENESS = 10
 
 
+def _name_this_thread(name: str) -> None:
+    """Linux only: the name top -H and perf show (Python 3.11 names its threads for itself
+    only). Best effort."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+
+        ctypes.CDLL(None).prctl(15, name.encode()[:15], 0, 0, 0)  # PR_SET_NAME
+    except (OSError, AttributeError):
+        pass
+
+
 def _lower_this_threads_priority(by: int) -> None:
     """Linux only: there a thread has its own nice value (elsewhere setpriority would renice
     the whole process). Best effort: a refusal leaves the reader as it was."""
@@ -55,6 +68,7 @@ class Prefetch:
         return False
 
     def _work(self) -> None:
+        _name_this_thread("lviq-reader")
         _lower_this_threads_priority(READER_NICENESS)
         batch: list = []
         try:

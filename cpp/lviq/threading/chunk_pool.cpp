@@ -1,15 +1,22 @@
-#include "lviq/voxelmap/chunk_pool.hpp"
+#include "lviq/threading/chunk_pool.hpp"
 
 #include <algorithm>
 #include <stdexcept>
 #include <utility>
 
+#include "lviq/threading/thread_name.hpp"
+
 namespace lviq {
 
-ChunkPool::ChunkPool(int helpers) {
+ChunkPool::ChunkPool(int helpers, const std::string& name) {
   if (helpers < 0) throw std::invalid_argument("ChunkPool: helpers must be >= 0");
   threads_.reserve(helpers);
-  for (int i = 0; i < helpers; ++i) threads_.emplace_back([this] { helperLoop(); });
+  for (int i = 0; i < helpers; ++i) {
+    threads_.emplace_back([this, name] {
+      nameThisThread(name);
+      helperLoop();
+    });
+  }
 }
 
 ChunkPool::~ChunkPool() {

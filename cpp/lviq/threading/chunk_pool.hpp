@@ -12,6 +12,7 @@
 #include <exception>
 #include <functional>
 #include <mutex>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -20,8 +21,9 @@ namespace lviq {
 class ChunkPool {
  public:
   using Body = std::function<void(std::size_t begin, std::size_t end)>;
-  /// `helpers` threads beside the caller (0: everything runs on the caller).
-  explicit ChunkPool(int helpers);
+  /// `helpers` threads beside the caller (0: everything runs on the caller), named `name` for
+  /// the operating system (nameThisThread).
+  explicit ChunkPool(int helpers, const std::string& name = "lviq-chunks");
   ~ChunkPool();
   ChunkPool(const ChunkPool&) = delete;
   ChunkPool& operator=(const ChunkPool&) = delete;
