@@ -22,9 +22,10 @@ class BackgroundWorker {
   ~BackgroundWorker();
   BackgroundWorker(const BackgroundWorker&) = delete;
   BackgroundWorker& operator=(const BackgroundWorker&) = delete;
-  /// Queues `job` behind the jobs submitted before it; returns at once. An exception thrown by
-  /// a job is rethrown by the next `wait` (the jobs after it still run).
+  /// Queues `job` behind the jobs submitted before it; returns at once.
   void submit(std::function<void()> job);
+  /// Returns once every job submitted is done; rethrows the first exception a job threw since
+  /// the last wait (the jobs after it still ran).
   void wait();
   bool busy() const;
 
