@@ -73,6 +73,7 @@ Estimator::Estimator(EstimatorConfig config, std::optional<RobotModel> robot, st
       v.max_imu_gap = std::max(v.max_imu_gap, config_.max_latency);
       viko_ = std::make_unique<VikoModule>(v, cameras->left, cameras->right, config_.filterImuNoise(),
                                            v.use_legs ? &*robot_ : nullptr);
+      front_end_worker_ = std::make_unique<BackgroundWorker>("lviq-front-end");
       image_width_ = cameras->left.width();
       image_height_ = cameras->left.height();
     }
@@ -159,7 +160,7 @@ void Estimator::addStereo(double t, const cv::Mat& left, const cv::Mat& right) {
   auto job = std::make_shared<std::packaged_task<TrackedFrame()>>(
       [viko, t, l, r, T_left_right]() { return viko->track(t, l, r, T_left_right); });
   frame_queue_.push_back(QueuedFrame{t, job->get_future().share()});  // in time order: later than the last one
-  front_end_worker_.submit([job]() { (*job)(); });
+  front_end_worker_->submit([job]() { (*job)(); });
   noteTime(t);
   process(newest_time_ - config_.max_latency);
 }

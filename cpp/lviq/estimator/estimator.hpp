@@ -151,9 +151,9 @@ class Estimator {
   std::map<std::string, std::vector<double>> timings_;
   EstimatorCounters counters_;
   std::vector<Vec3> last_scan_world_;
-  /// Runs the front end of each frame given, in order (declared last: its jobs use viko_, so
-  /// it stops first).
-  BackgroundWorker front_end_worker_{"lviq-front-end"};
+  /// Runs the front end of each frame given, in order; there with viko_ only (declared last:
+  /// its jobs use viko_, so it stops first).
+  std::unique_ptr<BackgroundWorker> front_end_worker_;
 };
 
 }  // namespace lviq
