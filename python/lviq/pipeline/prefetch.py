@@ -68,7 +68,7 @@ class Prefetch:
         return False
 
     def _work(self) -> None:
-        _name_this_thread("lviq-reader")
+        _name_this_thread(threading.current_thread().name)  # the Thread's own name, for the OS too
         _lower_this_threads_priority(READER_NICENESS)
         batch: list = []
         try:
