@@ -125,6 +125,10 @@ void bindConfig(py::module_& m) {
   field<int>(cls, "viko_klt_window", N([](Config& c) -> int& { return c.viko.tracker.window_size; }), "KLT window (px)");
   field<int>(cls, "viko_klt_levels", N([](Config& c) -> int& { return c.viko.tracker.pyramid_max_level; }),
              "KLT pyramid levels above the image");
+  field<int>(cls, "viko_klt_max_iterations", N([](Config& c) -> int& { return c.viko.tracker.klt_max_iterations; }),
+             "KLT iterations per pyramid level at most");
+  field<double>(cls, "viko_klt_epsilon", D([](Config& c) -> double& { return c.viko.tracker.klt_epsilon; }),
+                "KLT stops at a level once its step is below this (px)");
   field<int>(cls, "viko_lidar_scans", N([](Config& c) -> int& { return c.viko.lidar_scans; }), "recent scans for depth consistency");
   field<bool>(cls, "viko_foot_factors", B([](Config& c) -> bool& { return c.viko_foot_factors; }), "foot factors in the VIKO window (see estimator_config.hpp)");
   field<double>(cls, "viko_max_prior_chi2", D([](Config& c) -> double& { return c.viko.max_prior_chi2; }), "gate on the solution vs the filter prior");

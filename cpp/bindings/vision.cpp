@@ -100,6 +100,8 @@ void bindTracker(py::module_& vision) {
       .def_readwrite("grid_rows", &FeatureTrackerOptions::grid_rows)
       .def_readwrite("pyramid_max_level", &FeatureTrackerOptions::pyramid_max_level)
       .def_readwrite("window_size", &FeatureTrackerOptions::window_size)
+      .def_readwrite("klt_max_iterations", &FeatureTrackerOptions::klt_max_iterations)
+      .def_readwrite("klt_epsilon", &FeatureTrackerOptions::klt_epsilon)
       .def_readwrite("max_forward_backward_error", &FeatureTrackerOptions::max_forward_backward_error)
       .def_readwrite("ransac_threshold", &FeatureTrackerOptions::ransac_threshold)
       .def_readwrite("ransac_confidence", &FeatureTrackerOptions::ransac_confidence)

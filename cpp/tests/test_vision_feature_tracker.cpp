@@ -281,6 +281,53 @@ TEST(VisionFeatureTracker, AfterResetTracksAsAFreshTracker) {
   EXPECT_GT(fresh.last().tracked_from_previous, 50);
 }
 
+// Median error of the features tracked over a (3.5, -2.25) px shift, and how many were.
+std::pair<double, int> shiftError(const FeatureTrackerOptions& options) {
+  StereoFeatureTracker tracker(pinhole(), pinhole(), rig(), options);
+  const cv::Mat image = texturedImage(640, 480, 2);
+  const StereoFrameTracks first = tracker.track(0.0, image, cv::Mat());
+  const StereoFrameTracks& second = tracker.track(0.05, shifted(image, 3.5, -2.25), cv::Mat());
+  std::vector<double> errors;
+  for (size_t i = 0; i < second.size(); ++i) {
+    const auto it = std::find(first.ids.begin(), first.ids.end(), second.ids[i]);
+    const Vec2& p = second.left_pixels[i];
+    if (second.track_lengths[i] != 2 || p.x() < 15 || p.y() < 15 || p.x() > 625 || p.y() > 465) continue;
+    errors.push_back((p - first.left_pixels[static_cast<size_t>(it - first.ids.begin())] - Vec2(3.5, -2.25)).norm());
+  }
+  std::sort(errors.begin(), errors.end());
+  return {errors.empty() ? 1e9 : errors[errors.size() / 2], second.tracked_from_previous};
+}
+
+TEST(VisionFeatureTracker, KltStopsByItsIterationCapAndTolerance) {
+  // On the full-resolution image alone a 4 px shift takes KLT several iterations: capped at
+  // one, or stopped by a tolerance of 2 px, its tracks end short of the shift.
+  FeatureTrackerOptions o = geometric();
+  o.pyramid_max_level = 0;
+  const auto [converged, n_converged] = shiftError(o);
+  EXPECT_LT(converged, 0.03);
+  EXPECT_GT(n_converged, 100);
+  FeatureTrackerOptions capped = o;
+  capped.klt_max_iterations = 1;
+  FeatureTrackerOptions loose = o;
+  loose.klt_epsilon = 2.0;
+  for (const FeatureTrackerOptions& short_of_it : {capped, loose}) {
+    const auto [error, n] = shiftError(short_of_it);
+    EXPECT_TRUE(error > 10 * converged || n < n_converged / 2) << error << " px, " << n << " tracked";
+  }
+}
+
+TEST(VisionFeatureTracker, RejectsInvalidOptions) {
+  FeatureTrackerOptions o;
+  o.klt_max_iterations = 0;
+  EXPECT_THROW(StereoFeatureTracker(pinhole(), pinhole(), rig(), o), std::invalid_argument);
+  o = FeatureTrackerOptions();
+  o.klt_epsilon = -0.1;
+  EXPECT_THROW(StereoFeatureTracker(pinhole(), pinhole(), rig(), o), std::invalid_argument);
+  o = FeatureTrackerOptions();
+  o.window_size = 2;
+  EXPECT_THROW(StereoFeatureTracker(pinhole(), pinhole(), rig(), o), std::invalid_argument);
+}
+
 TEST(VisionFeatureTracker, RejectsImagesThatDoNotFitTheCamera) {
   StereoFeatureTracker tracker(pinhole(), pinhole(), rig());
   EXPECT_THROW(tracker.track(0.0, cv::Mat(480, 600, CV_8UC1), cv::Mat()), std::invalid_argument);

@@ -121,6 +121,8 @@ def test_bad_set_keys_say_what_exists(item, words):
     ({"overrides": ["viko.polish_min_outliers=0"]}, ["viko.polish_min_outliers", "greater than 0"]),
     ({"overrides": ["viko.klt_window=2"]}, ["viko.klt_window", "greater than or equal to 3"]),
     ({"overrides": ["viko.klt_levels=-1"]}, ["viko.klt_levels", "greater than or equal to 0"]),
+    ({"overrides": ["viko.klt_max_iterations=0"]}, ["viko.klt_max_iterations", "greater than 0"]),
+    ({"overrides": ["viko.klt_epsilon=-0.1"]}, ["viko.klt_epsilon", "greater than or equal to 0"]),
     ({"mode": "fast"}, ["unknown mode 'fast'", "full_no_legs"]),
     ({"overrides": ["mode=fast"]}, ["unknown mode 'fast'"]),
     ({"overrides": ["extrinsics.T_imu_lidar=[[2,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]"]}, ["orthonormal"]),
@@ -135,11 +137,17 @@ def test_bad_values_are_one_line_errors(kwargs, words):
 
 @pytest.mark.skipif(not HAS_ESTIMATOR, reason="core built without the estimator")
 def test_the_klt_settings_reach_the_core_and_the_core_checks_them():
-    cfg, _ = build_config(overrides=["viko.klt_window=31", "viko.klt_levels=2"])
+    cfg, _ = build_config(overrides=["viko.klt_window=31", "viko.klt_levels=2", "viko.klt_max_iterations=7",
+                                     "viko.klt_epsilon=0.05"])
     core = to_estimator_config(cfg)
-    assert (core.viko_klt_window, core.viko_klt_levels) == (31, 2)
+    assert (core.viko_klt_window, core.viko_klt_levels, core.viko_klt_max_iterations) == (31, 2, 7)
+    assert core.viko_klt_epsilon == 0.05
     core.viko_klt_window = 1  # past the pydantic layer: the core's own check
     with pytest.raises(ValueError, match="klt_window"):
+        core.validate()
+    core.viko_klt_window = 21
+    core.viko_klt_max_iterations = 0
+    with pytest.raises(ValueError, match="klt_max_iterations"):
         core.validate()
 
 

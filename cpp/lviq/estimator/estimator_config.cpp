@@ -89,6 +89,8 @@ void EstimatorConfig::validate() const {
   if (!(viko.min_mean_intensity >= 0.0)) fail("viko.min_mean_intensity must be >= 0");
   if (viko.tracker.window_size < 3) fail("viko.klt_window must be >= 3 px");
   if (viko.tracker.pyramid_max_level < 0) fail("viko.klt_levels must be >= 0");
+  if (viko.tracker.klt_max_iterations < 1) fail("viko.klt_max_iterations must be >= 1");
+  if (!(viko.tracker.klt_epsilon >= 0.0)) fail("viko.klt_epsilon must be >= 0 px");
   const InitialUncertainty& u = initial;
   for (double s : {u.position, u.attitude, u.velocity, u.gyro_bias, u.accel_bias, u.gravity, u.extrinsic_rotation,
                    u.extrinsic_translation, u.camera_rotation, u.camera_translation}) {

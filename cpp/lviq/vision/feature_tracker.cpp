@@ -55,7 +55,7 @@ std::vector<uint8_t> trackForwardBackward(const std::vector<cv::Mat>& from, cons
                                           const FeatureTrackerOptions& o, const cv::Size& size, bool use_guess,
                                           int levels) {
   const cv::Size win(o.window_size, o.window_size);
-  const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
+  const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, o.klt_max_iterations, o.klt_epsilon);
   std::vector<uint8_t> status, back_status;
   cv::calcOpticalFlowPyrLK(from, to, points, moved, status, cv::noArray(), win, levels, criteria,
                            use_guess ? cv::OPTFLOW_USE_INITIAL_FLOW : 0);
@@ -85,7 +85,8 @@ StereoFeatureTracker::StereoFeatureTracker(PinholeRadtanCamera left, PinholeRadt
     : left_camera_(std::move(left)), right_camera_(std::move(right)),
       essential_(so3::hat(T_left_right.translation()) * T_left_right.linear()), options_(options) {
   if (options_.max_features <= 0 || options_.min_distance < 0 || options_.window_size < 3 ||
-      options_.pyramid_max_level < 0 || options_.grid_cols < 1 || options_.grid_rows < 1) {
+      options_.pyramid_max_level < 0 || options_.grid_cols < 1 || options_.grid_rows < 1 ||
+      options_.klt_max_iterations < 1 || !(options_.klt_epsilon >= 0.0)) {
     throw std::invalid_argument("feature tracker: invalid options");
   }
 }

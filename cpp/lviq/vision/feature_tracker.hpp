@@ -23,6 +23,10 @@ struct FeatureTrackerOptions {
   int grid_rows = 4;          ///< strongest first, so that they spread over the image
   int pyramid_max_level = 3;  ///< KLT pyramid levels above the image
   int window_size = 21;       ///< KLT window (px)
+  /// KLT stops at a pyramid level after this many iterations, or once its step is below
+  /// klt_epsilon px (OpenCV's defaults are 30 and 0.01).
+  int klt_max_iterations = 30;
+  double klt_epsilon = 0.01;
   double max_forward_backward_error = 0.5;  ///< px, tracked there and back again
   double ransac_threshold = 1.0;            ///< px of a pinhole camera with the left focal length
   double ransac_confidence = 0.99;

@@ -106,6 +106,8 @@ class VikoSection(_Section):
     max_features: Optional[PositiveInt] = Field(None, description="features tracked per frame")
     klt_window: Optional[int] = Field(None, ge=3, description="KLT window (px)")
     klt_levels: Optional[NonNegativeInt] = Field(None, description="KLT pyramid levels above the image")
+    klt_max_iterations: Optional[PositiveInt] = Field(None, description="KLT iterations per pyramid level at most")
+    klt_epsilon: Optional[float] = Field(None, ge=0, description="KLT stops at a level once its step is below this (px)")
     min_features: Optional[PositiveInt] = Field(None, description="fewer tracked features: frame not used")
     min_mean_intensity: Optional[float] = Field(
         None, ge=0, description="left images of a lower mean grey level are not tracked (0: every frame)")
@@ -207,6 +209,8 @@ CORE_FIELDS = {
     ("viko", "max_features"): "viko_max_features",
     ("viko", "klt_window"): "viko_klt_window",
     ("viko", "klt_levels"): "viko_klt_levels",
+    ("viko", "klt_max_iterations"): "viko_klt_max_iterations",
+    ("viko", "klt_epsilon"): "viko_klt_epsilon",
     ("viko", "min_features"): "viko_min_features",
     ("viko", "min_mean_intensity"): "viko_min_mean_intensity",
     ("viko", "min_feature_observations"): "viko_min_feature_observations",
