@@ -10,7 +10,7 @@ from lviq.bench import tracker_ab
 
 
 def test_both_settings_track_and_the_ratio_is_printed(smoke_dir, capsys):
-    assert tracker_ab.main(["--recording", str(smoke_dir / "recording.mcap"), "--frames", "20",
+    assert tracker_ab.main(["--recording", str(smoke_dir), "--frames", "20",
                             "--b", "klt_max_iterations=10", "--b", "klt_epsilon=0.03"]) == 0
     out = capsys.readouterr().out
     assert "A (defaults)" in out and "B (klt_max_iterations=10, klt_epsilon=0.03)" in out

@@ -41,8 +41,12 @@ def tracker_options(settings: List[str]) -> vision.FeatureTrackerOptions:
 
 
 def stereo_frames(recording: Path, count: int) -> tuple:
-    """(the first `count` stereo frames, the recording's stereo rig)."""
+    """(the first `count` stereo frames, the recording's stereo rig); a simulator folder stands
+    for the recording.mcap in it."""
     import lviq.datasets as ds
+
+    if (recording / "recording.mcap").is_file():
+        recording = recording / "recording.mcap"
 
     frames = []
     with ds.open(recording) as rec:
@@ -71,7 +75,7 @@ def side_by_side(frames: list, rig, a: vision.FeatureTrackerOptions, b: vision.F
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--recording", type=Path, required=True, help="a recording with a stereo camera")
+    parser.add_argument("--recording", type=Path, required=True, help="a recording with a stereo camera (or a simulator folder)")
     parser.add_argument("--frames", type=int, default=400)
     parser.add_argument("--a", action="append", default=[], metavar="NAME=VALUE", help="setting A (default: the defaults)")
     parser.add_argument("--b", action="append", default=[], metavar="NAME=VALUE", help="setting B")
