@@ -24,7 +24,7 @@ struct FeatureTrackerOptions {
   int pyramid_max_level = 3;  ///< KLT pyramid levels above the image
   int window_size = 21;       ///< KLT window (px)
   /// KLT stops at a pyramid level after this many iterations, or once its step is below
-  /// klt_epsilon px (OpenCV's defaults are 30 and 0.01).
+  /// klt_epsilon px (OpenCV's defaults are 30 and 0.01; OpenCV caps them at 100 and 10 px).
   int klt_max_iterations = 30;
   double klt_epsilon = 0.01;
   double max_forward_backward_error = 0.5;  ///< px, tracked there and back again
