@@ -131,6 +131,8 @@ void bindConfig(py::module_& m) {
                 "KLT stops at a level once its step is below this (px)");
   field<int>(cls, "viko_lidar_scans", N([](Config& c) -> int& { return c.viko.lidar_scans; }), "recent scans for depth consistency");
   field<bool>(cls, "viko_foot_factors", B([](Config& c) -> bool& { return c.viko_foot_factors; }), "foot factors in the VIKO window (see estimator_config.hpp)");
+  field<bool>(cls, "front_end_opencv_threads", B([](Config& c) -> bool& { return c.front_end_opencv_threads; }),
+              "OpenCV's parallel loops in the front end on its worker threads (see estimator_config.hpp)");
   field<double>(cls, "viko_max_prior_chi2", D([](Config& c) -> double& { return c.viko.max_prior_chi2; }), "gate on the solution vs the filter prior");
   poseField(cls, "T_imu_lidar", &Config::T_imu_lidar);
   poseField(cls, "T_imu_cam0", &Config::T_imu_cam0);

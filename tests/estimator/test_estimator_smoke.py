@@ -24,3 +24,17 @@ def test_ate_on_the_smoke_recording(smoke_dir, mode, bound):
     score = eval_.evaluate(result.trajectory, gt)
     assert len(result.trajectory) >= 80
     assert score.ate_rmse_m < bound, score.ate_rmse_m
+
+
+def test_the_front_ends_opencv_threads_do_not_change_the_trajectory(smoke_dir):
+    # OpenCV's loops on its worker threads or on the front end's own (the default): the same
+    # tracks, so the same estimates to the bit.
+    recording = smoke_dir / "recording.mcap"
+    runs = []
+    for threads in (False, True):
+        config, _ = build_config(recording, mode="vio", overrides=[f"viko.opencv_threads={str(threads).lower()}"],
+                                 options={"max_seconds": 4.0})
+        result = Pipeline(config).run(recording)
+        assert sum(e.module == "vio" for e in result.estimates) > 20
+        runs.append(result.trajectory)
+    assert (runs[0].positions == runs[1].positions).all() and (runs[0].quaternions == runs[1].quaternions).all()

@@ -151,6 +151,13 @@ def test_the_klt_settings_reach_the_core_and_the_core_checks_them():
         core.validate()
 
 
+@pytest.mark.skipif(not HAS_ESTIMATOR, reason="core built without the estimator")
+def test_the_front_end_runs_opencv_on_its_own_thread_unless_told():
+    assert to_estimator_config(build_config()[0]).front_end_opencv_threads is False
+    cfg, _ = build_config(overrides=["viko.opencv_threads=true"])
+    assert to_estimator_config(cfg).front_end_opencv_threads is True
+
+
 def test_unknown_preset_is_a_recording_error():
     with pytest.raises(RecordingError, match="unknown preset 'go7'"):
         build_config(preset="go7")

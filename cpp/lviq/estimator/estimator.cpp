@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "lviq/liko/pose_history.hpp"
+#include "lviq/threading/opencv_serial.hpp"
 
 namespace lviq {
 namespace {
@@ -160,7 +161,11 @@ void Estimator::addStereo(double t, const cv::Mat& left, const cv::Mat& right) {
   auto job = std::make_shared<std::packaged_task<TrackedFrame()>>(
       [viko, t, l, r, T_left_right]() { return viko->track(t, l, r, T_left_right); });
   frame_queue_.push_back(QueuedFrame{t, job->get_future().share()});  // in time order: later than the last one
-  front_end_worker_->submit([job]() { (*job)(); });
+  if (config_.front_end_opencv_threads) {
+    front_end_worker_->submit([job]() { (*job)(); });
+  } else {  // OpenCV's loops inside stay on the front end's thread
+    front_end_worker_->submit([job]() { runOpenCvSerially([&job]() { (*job)(); }); });
+  }
   noteTime(t);
   process(newest_time_ - config_.max_latency);
 }

@@ -68,6 +68,11 @@ struct EstimatorConfig {
   /// the filter (LIKO's leg residual at each scan, or in mode viko a leg update every
   /// legs_update_period, as in mode legs) and reach the window through its prior.
   bool viko_foot_factors = false;
+  /// OpenCV's parallel loops in the front end (KLT, pyramids) on its worker threads. Off by
+  /// default: on few cores those workers take the core the estimator's thread needs, and the
+  /// splitting costs CPU (docs/viko.md "OpenCV's loops on the front end's thread"); the tracks
+  /// are the same either way.
+  bool front_end_opencv_threads = false;
   double legs_update_period = 0.02;     ///< [s] of joint data between leg updates (modes legs, viko)
   double max_latency = 0.2;             ///< [s] a measurement is processed once the newest
                                         ///< time seen is this much later; older arrivals are late

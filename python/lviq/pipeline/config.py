@@ -122,6 +122,8 @@ class VikoSection(_Section):
     lidar_scans: Optional[PositiveInt] = Field(None, description="recent scans for depth consistency")
     max_prior_chi2: Optional[PositiveFloat] = Field(None, description="gate on the solution vs the filter prior")
     foot_factors: Optional[bool] = Field(None, description="foot factors in the window (off: legs via the filter)")
+    opencv_threads: Optional[bool] = Field(
+        None, description="OpenCV's parallel loops in the front end on its worker threads (off: on the front end's thread)")
 
 
 class SyncSection(_Section):
@@ -222,6 +224,7 @@ CORE_FIELDS = {
     ("viko", "lidar_scans"): "viko_lidar_scans",
     ("viko", "max_prior_chi2"): "viko_max_prior_chi2",
     ("viko", "foot_factors"): "viko_foot_factors",
+    ("viko", "opencv_threads"): "front_end_opencv_threads",
     ("extrinsics", "T_imu_lidar"): "T_imu_lidar",
     ("extrinsics", "T_imu_cam0"): "T_imu_cam0",
     ("extrinsics", "T_imu_cam1"): "T_imu_cam1",
