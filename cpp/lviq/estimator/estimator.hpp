@@ -69,7 +69,8 @@ class Estimator {
   void addScan(PointCloud scan);
   /// A stereo pair (CV_8UC1, the cameras' sizes; copied). Its front end (KLT tracking, and the
   /// SEEDS superpixels of depth consistency) starts at once on a worker thread, in frame order,
-  /// overlapping the LiDAR update and the previous window solve; a frame not later than the
+  /// with OpenCV's own loops on that thread too unless front_end_opencv_threads, overlapping
+  /// the LiDAR update and the previous window solve; a frame not later than the
   /// previous one is late (dropped, counted). Throws std::invalid_argument when malformed.
   /// Ignored (counted) in modes without VIKO.
   void addStereo(double t, const cv::Mat& left, const cv::Mat& right);
