@@ -6,8 +6,11 @@
 // TBB worker that then competes with the estimator for that core, and spend CPU splitting and
 // waiting. OpenCV runs a parallel_for_ nested in another one serially (core/src/parallel.cpp),
 // so a one-element parallel_for_ around `fn` does that, without cv::setNumThreads, which would
-// change the whole process. The results are the same to the bit: each loop's items are
-// computed alike on whichever thread runs them.
+// change the whole process for good. OpenCV's nesting flag is the process's, though: while `fn`
+// runs, a parallel loop another thread starts in the same OpenCV library runs serially too (in
+// lviq none does: the superpixels and the tracking are both on the front end's thread). The
+// results are the same to the bit: each loop's items are computed alike on whichever thread
+// runs them.
 #include <functional>
 
 namespace lviq {
