@@ -25,7 +25,8 @@ def test_the_settings_reach_the_tracker():
 
 
 @pytest.mark.parametrize("item, words", [("klt_iterations=3", "klt_max_iterations"), ("window_size", "NAME=VALUE"),
-                                         ("window_size=big", "not a number")])
+                                         ("window_size=big", "not an integer"), ("window_size=10.5", "not an integer"),
+                                         ("klt_epsilon=small", "not a number"), ("equalize=maybe", "not true or false")])
 def test_a_bad_setting_is_one_line_not_a_traceback(item, words, capsys, tmp_path):
     assert tracker_ab.main(["--recording", str(tmp_path), "--b", item]) == 2
     assert words in capsys.readouterr().err

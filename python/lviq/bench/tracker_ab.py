@@ -32,10 +32,15 @@ def tracker_options(settings: List[str]) -> vision.FeatureTrackerOptions:
         if not sep or name not in known:
             raise ValueError(f"{item!r}: expected NAME=VALUE with NAME one of {', '.join(known)}")
         current = getattr(options, name)
-        try:
-            value = type(current)(float(text)) if not isinstance(current, bool) else text.lower() in ("1", "true")
-        except ValueError:
-            raise ValueError(f"{item!r}: {text!r} is not a number") from None
+        if isinstance(current, bool):
+            if text.lower() not in ("true", "false", "1", "0"):
+                raise ValueError(f"{item!r}: {text!r} is not true or false")
+            value = text.lower() in ("true", "1")
+        else:
+            try:
+                value = type(current)(text)
+            except ValueError:
+                raise ValueError(f"{item!r}: {text!r} is not {'an integer' if isinstance(current, int) else 'a number'}") from None
         setattr(options, name, value)
     return options
 
