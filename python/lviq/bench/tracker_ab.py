@@ -52,9 +52,9 @@ def stereo_frames(recording: Path, count: int) -> tuple:
 
     if (recording / "recording.mcap").is_file():
         recording = recording / "recording.mcap"
-
     frames = []
-    with ds.open(recording) as rec:
+    off = {role: None for role in ("imu", "joints", "lidar", "ground_truth")}  # only the images are wanted
+    with ds.open(recording, topics=off) as rec:
         rig = vision.stereo_rig_from_preset(rec.preset)
         for m in rec:
             if isinstance(m, ds.StereoFrame) and m.right is not None:
