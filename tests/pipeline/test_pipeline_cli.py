@@ -44,6 +44,7 @@ def test_missing_recording_through_a_real_process(tmp_path):
     (["--config", "absent.yaml"], "config file absent.yaml: no such file"),
     (["--gt", "absent.tum"], "ground truth absent.tum: no such file"),
     (["--max-seconds", "-3"], "pipeline.max_seconds: Input should be greater than 0"),
+    (["--playback-rate", "0"], "pipeline.playback_rate: Input should be greater than 0"),
 ])
 def test_user_errors_are_one_line_with_exit_code_2(recording, tmp_path, args, message):
     code, err = _run(recording, "-o", tmp_path / "out", *args)

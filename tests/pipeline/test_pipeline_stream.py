@@ -13,6 +13,7 @@ import smoke_stream as ss
 
 from lviq.datasets import GroundTruthPose, ImuSample, JointState, LidarScan, StereoFrame
 from lviq.pipeline import ConfigError, Pipeline, build_config, write_outputs
+from lviq.pipeline.pipeline import Playback
 from lviq.pipeline.result import trajectory_of
 from lviq.trajectory import read_tum
 
@@ -152,6 +153,46 @@ def test_max_seconds_stops_the_run(recording, lidar_stream):
     assert result.stopped_by == "--max-seconds 1.5"
     assert result.core_counters["imu"] == sum(isinstance(m, ImuSample) and m.t - t0 <= 1.5 for m in lidar_stream)
     assert len(result.trajectory) > 0 and result.trajectory.stamps[-1] <= t0 + 1.5
+
+
+class FakeClock:
+    """A wall clock that moves only when slept on or told to (a slow estimator)."""
+
+    def __init__(self):
+        self.now, self.slept = 100.0, []
+
+    def __call__(self) -> float:
+        return self.now
+
+    def sleep(self, s: float) -> None:
+        self.slept.append(s)
+        self.now += s
+
+
+def test_playback_hands_over_by_the_recordings_clock_and_records_the_lag():
+    clock = FakeClock()
+    playback = Playback(2.0, clock, clock.sleep)
+    playback.wait(10.0)  # the first measurement sets the start: no wait
+    playback.wait(10.4)  # due 0.2 s later
+    assert clock.slept == [pytest.approx(0.2)]
+    playback.wait(10.3)  # a stamp stepping back (a scan's end): paced by the newest, due now
+    clock.now += 0.5  # the estimator took 0.5 s: the next is late
+    playback.wait(10.6)  # due at +0.3 s, handed over at +0.7 s
+    assert clock.slept == [pytest.approx(0.2)]
+    assert playback.lag_ms == pytest.approx([0.0, 0.0, 0.0, 400.0])
+    s = playback.summary()
+    assert s["rate"] == 2.0 and s["lag_max_ms"] == pytest.approx(400.0) and s["lag_median_ms"] == 0.0
+    assert Playback(None, clock, clock.sleep).summary() is None
+
+
+def test_playback_paces_a_run_and_keeps_its_trajectory(recording, lidar_stream):
+    fast = ss.pipeline(recording, "lio").run(ss.ListRecording(lidar_stream))
+    paced = ss.pipeline(recording, "lio", playback_rate=4.0).run(ss.ListRecording(lidar_stream))
+    assert paced.wall_seconds >= 0.95 * paced.recording_seconds / 4.0
+    assert paced.realtime_factor < 4.2 and fast.timing()["playback"] is None
+    assert set(paced.timing()["playback"]) == {"rate", "lag_median_ms", "lag_p95_ms", "lag_max_ms"}
+    a, b = fast.trajectory, paced.trajectory
+    assert np.array_equal(a.stamps, b.stamps) and np.array_equal(a.positions, b.positions)
 
 
 def test_ctrl_c_keeps_what_was_computed(recording, lidar_stream):

@@ -67,6 +67,15 @@ def test_same_input_gives_the_same_trajectory(runs, recording):
     assert np.array_equal(a.stamps, b.stamps) and np.array_equal(a.positions, b.positions)
 
 
+def test_playback_does_not_change_a_camera_run(recording):
+    """The front end runs on its own thread; how fast frames arrive must not change the estimate."""
+    fast = _run(recording, "full", **{"pipeline.max_seconds": 3.0})
+    paced = _run(recording, "full", **{"pipeline.max_seconds": 3.0, "pipeline.playback_rate": 2.0})
+    assert paced.wall_seconds >= 0.95 * paced.recording_seconds / 2.0
+    a, b = fast.trajectory, paced.trajectory
+    assert len(a) > 20 and np.array_equal(a.stamps, b.stamps) and np.array_equal(a.positions, b.positions)
+
+
 def test_camera_modes_without_a_calibration(recording, tmp_path):
     cfg, _ = build_config(recording, mode="vio")
     cfg = cfg.model_copy(update={"cameras": {}})

@@ -46,6 +46,10 @@ def summary_table(result, outputs, recording: Path) -> Table:
     rtf = timing["realtime_factor"]
     table.add_row("recording s / wall s", f"{timing['recording_seconds']:.2f} / {timing['wall_seconds']:.2f}")
     table.add_row("realtime factor", "-" if rtf is None else f"{rtf:.2f}x")
+    if timing["playback"] is not None:
+        p = timing["playback"]
+        table.add_row(f"behind the {p['rate']:g}x playback (ms median / p95 / max)",
+                      f"{p['lag_median_ms']:.1f} / {p['lag_p95_ms']:.1f} / {p['lag_max_ms']:.1f}")
     table.add_section()
     for name, n in result.report.counters().items():
         table.add_row(name.replace("_", " "), str(n), style="yellow" if n else "dim")
@@ -66,6 +70,10 @@ def run_command(
                                       "groundtruth.tum beside the recording, else its ground-truth topic."),
     rerun: bool = typer.Option(False, "--rerun", help="Also write DIR/run.rrd (open with `rerun DIR/run.rrd`)."),
     max_seconds: Optional[float] = typer.Option(None, "--max-seconds", help="Stop after N s of recording."),
+    playback_rate: Optional[float] = typer.Option(None, "--playback-rate", help="Feed the recording at R times "
+                                                  "its speed (1: as recorded, as a live robot would; the "
+                                                  "summary says how far behind it fell). Default: as fast as "
+                                                  "possible."),
     set_: List[str] = typer.Option([], "--set", "-s", help="Override a config value: SECTION.KEY=VALUE, "
                                    "e.g. --set liko.max_iterations=3 (repeatable)."),
 ) -> None:
@@ -81,7 +89,8 @@ def run_command(
     if not recording.exists():
         _fail(f"{recording}: no such file or folder")
     try:
-        options = {"max_seconds": max_seconds, "rerun": rerun or None, "output_dir": str(output)}
+        options = {"max_seconds": max_seconds, "playback_rate": playback_rate, "rerun": rerun or None,
+                   "output_dir": str(output)}
         cfg, _preset = build_config(recording, preset, config, set_, mode, options)
         truth, truth_name = ground_truth_file(recording, gt)
         pipeline = Pipeline(cfg)

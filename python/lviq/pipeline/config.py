@@ -132,6 +132,9 @@ class SyncSection(_Section):
 
 class PipelineOptions(_Section):
     max_seconds: Optional[PositiveFloat] = Field(None, description="stop after this much recording time")
+    playback_rate: Optional[PositiveFloat] = Field(
+        None, description="feed the recording at this multiple of its own speed (1: as recorded, like rosbag "
+        "play); unset: as fast as possible")
     rerun: bool = Field(False, description="log the run to OUTPUT_DIR/run.rrd")
     output_dir: Optional[str] = Field(None, description="where `lviq run` writes its results")
 

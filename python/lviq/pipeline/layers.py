@@ -119,7 +119,7 @@ def build_config(recording=None, preset: Optional[str] = None, config_file=None,
                  overrides: Iterable[str] = (), mode: Optional[str] = None,
                  options: Optional[dict] = None) -> Tuple[PipelineConfig, Optional[Preset]]:
     """The layered config of a run, and the preset (calibration applied) it was built with.
-    `options`: values of the `pipeline` section given as flags (max_seconds, rerun, output_dir).
+    `options`: values of the `pipeline` section given as flags (max_seconds, playback_rate, rerun, output_dir).
 
     Raises ConfigError for a bad file, key or value, and lviq.datasets.RecordingError for an
     unknown preset or an unreadable calibration.yaml."""

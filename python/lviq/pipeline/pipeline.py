@@ -50,6 +50,40 @@ class RecordingTimeLimit:
         return False
 
 
+class Playback:
+    """Hands measurements over no sooner than the recording's own clock says, `rate` times its
+    speed (None: at once), the way `rosbag play -r` feeds a live estimator. `lag_ms` records how
+    far behind that clock each measurement was handed over: near zero while the estimator keeps
+    up, growing when it cannot (its CPU, or the reader's, is the limit)."""
+
+    def __init__(self, rate: Optional[float], clock: Callable[[], float] = time.perf_counter,
+                 sleep: Callable[[float], None] = time.sleep):
+        self.rate, self.clock, self.sleep = rate, clock, sleep
+        self.start: Optional[tuple] = None  # (recording t, wall t) of the first measurement
+        self.newest, self.lag_ms = None, []
+
+    def wait(self, t: float) -> None:
+        if self.rate is None:
+            return
+        if self.start is None:
+            self.start, self.newest = (t, self.clock()), t
+        # A scan is stamped by its end, so stamps may step back a little: pace by the newest seen.
+        self.newest = max(self.newest, t)
+        due = self.start[1] + (self.newest - self.start[0]) / self.rate
+        early = due - self.clock()
+        if early > 0:
+            self.sleep(early)
+        self.lag_ms.append(max(0.0, -early) * 1e3)
+
+    def summary(self) -> Optional[dict]:
+        """What timing.json says of the playback (None when there was none)."""
+        if self.rate is None:
+            return None
+        lag = np.asarray(self.lag_ms or [0.0])
+        return {"rate": self.rate, "lag_median_ms": float(np.median(lag)),
+                "lag_p95_ms": float(np.percentile(lag, 95)), "lag_max_ms": float(lag.max())}
+
+
 class Pipeline:
     """Streams measurements into one `_core.Estimator` built from a `PipelineConfig`.
 
@@ -156,8 +190,9 @@ class Pipeline:
     # -- batch -------------------------------------------------------------------------
     def run(self, recording, progress: bool = False, ground_truth: bool = True) -> RunResult:
         """Process a recording (a path, opened with lviq.datasets, or an open recording) to its
-        end, or to `config.pipeline.max_seconds`, or to Ctrl-C; the result keeps all it got.
-        `ground_truth=False` does not read the recording's ground-truth topic (known otherwise)."""
+        end, or to `config.pipeline.max_seconds`, or to Ctrl-C; the result keeps all it got. With
+        `config.pipeline.playback_rate` the measurements are fed at that multiple of the recording's
+        speed (`Playback`). `ground_truth=False` does not read the recording's ground-truth topic (known otherwise)."""
         import lviq.datasets as ds
 
         opened = None
@@ -166,11 +201,13 @@ class Pipeline:
             opened = recording = ds.open(recording, preset=self.config.preset, topics=topics)
         stream = Prefetch(recording.messages(progress=progress))
         limit = RecordingTimeLimit(self.config.pipeline.max_seconds)
+        playback = Playback(self.config.pipeline.playback_rate)
         stopped_by, wall0 = None, time.perf_counter()
         try:
             for m in stream:
                 if limit.reached(m.t):
                     break
+                playback.wait(m.t)
                 self.process(m)
             stopped_by = limit.stopped_by
         except KeyboardInterrupt:
@@ -184,7 +221,7 @@ class Pipeline:
         except KeyboardInterrupt:
             stopped_by = "interrupted (Ctrl-C)"
         return RunResult.collect(self, recording.report, time.perf_counter() - wall0, stopped_by,
-                                 getattr(recording, "duration", None))
+                                 getattr(recording, "duration", None), playback.summary())
 
     def unused_topics(self) -> dict:
         """lviq.datasets role overrides that switch off the sensors this mode does not use."""

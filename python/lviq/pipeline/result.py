@@ -129,14 +129,15 @@ class RunResult:
     ground_truth: Optional[Trajectory] = None  # from the recording's ground-truth topic
     initialized: bool = True
     core_counters: Dict[str, int] = field(default_factory=dict)  # the estimator's received/dropped counts
+    playback: Optional[dict] = None  # `Playback.summary()` of a paced run
 
     @classmethod
-    def collect(cls, pipeline, report, wall_seconds: float, stopped_by, duration) -> "RunResult":
+    def collect(cls, pipeline, report, wall_seconds: float, stopped_by, duration, playback=None) -> "RunResult":
         est = pipeline.estimator
         return cls(pipeline.config, pipeline.trajectory, pipeline.estimates, report, pipeline.sensors,
                    {k: list(v) for k, v in est.timings().items()}, wall_seconds, stopped_by, duration,
                    ground_truth_of(pipeline.ground_truth), bool(getattr(est, "initialized", True)),
-                   dict(est.counters()) if hasattr(est, "counters") else {})
+                   dict(est.counters()) if hasattr(est, "counters") else {}, playback)
 
     @property
     def recording_seconds(self) -> float:
@@ -181,5 +182,5 @@ class RunResult:
         """What timing.json holds."""
         return {"modules": timing_summary(self.timings), "recording_seconds": self.recording_seconds,
                 "wall_seconds": self.wall_seconds, "realtime_factor": self.realtime_factor,
-                "estimates": len(self.trajectory), "estimates_per_module": self.modules,
+                "playback": self.playback, "estimates": len(self.trajectory), "estimates_per_module": self.modules,
                 "estimator_counters": self.core_counters}
