@@ -73,6 +73,22 @@ def test_same_input_and_config_give_the_same_trajectory(first_run, smoke_dir, tm
     assert (tmp_path / "trajectory.tum").read_bytes() == (out / "trajectory.tum").read_bytes()
 
 
+def test_a_paced_run_says_how_far_it_fell_behind(first_run, smoke_dir, tmp_path):
+    out, _ = first_run
+    code, stdout, stderr = _run(smoke_dir / "recording.mcap", "-o", tmp_path, "--mode", MODE,
+                                "--playback-rate", "4", "--max-seconds", "3")
+    assert code == 0, stdout + stderr
+    timing = json.loads((tmp_path / "timing.json").read_text())
+    p = timing["playback"]
+    assert p["rate"] == 4.0 and p["lag_max_ms"] >= p["lag_p95_ms"] >= p["lag_median_ms"] >= 0 and p["gaps_skipped"] == 0
+    assert timing["wall_seconds"] >= 0.95 * timing["recording_seconds"] / 4.0
+    assert "behind the 4x playback" in stdout
+    assert json.loads((out / "timing.json").read_text())["playback"] is None  # unpaced: none
+    paced, fast = read_tum(tmp_path / "trajectory.tum"), read_tum(out / "trajectory.tum")
+    n = len(paced)
+    assert n > 10 and np.array_equal(paced.positions, fast.positions[:n])
+
+
 def test_truncated_recording_keeps_what_it_has(smoke_dir, tmp_path):
     cut = tmp_path / "cut"
     cut.mkdir()

@@ -182,7 +182,19 @@ def test_playback_hands_over_by_the_recordings_clock_and_records_the_lag():
     assert playback.lag_ms == pytest.approx([0.0, 0.0, 0.0, 400.0])
     s = playback.summary()
     assert s["rate"] == 2.0 and s["lag_max_ms"] == pytest.approx(400.0) and s["lag_median_ms"] == 0.0
+    assert s["gaps_skipped"] == 0
     assert Playback(None, clock, clock.sleep).summary() is None
+
+
+def test_playback_does_not_wait_through_a_gap():
+    clock = FakeClock()
+    playback = Playback(1.0, clock, clock.sleep)
+    for t in (10.0, 10.5, 11.0):
+        playback.wait(t)
+    playback.wait(3611.0)  # the stamps step by an hour (a clock step, a paused logger): not waited for
+    playback.wait(3611.5)  # paced again from there
+    assert clock.slept == pytest.approx([0.5, 0.5, 0.5]) and clock.now == pytest.approx(101.5)
+    assert playback.summary()["gaps_skipped"] == 1 and max(playback.lag_ms) == 0.0
 
 
 def test_playback_paces_a_run_and_keeps_its_trajectory(recording, lidar_stream):
@@ -190,7 +202,7 @@ def test_playback_paces_a_run_and_keeps_its_trajectory(recording, lidar_stream):
     paced = ss.pipeline(recording, "lio", playback_rate=4.0).run(ss.ListRecording(lidar_stream))
     assert paced.wall_seconds >= 0.95 * paced.recording_seconds / 4.0
     assert paced.realtime_factor < 4.2 and fast.timing()["playback"] is None
-    assert set(paced.timing()["playback"]) == {"rate", "lag_median_ms", "lag_p95_ms", "lag_max_ms"}
+    assert set(paced.timing()["playback"]) == {"rate", "lag_median_ms", "lag_p95_ms", "lag_max_ms", "gaps_skipped"}
     a, b = fast.trajectory, paced.trajectory
     assert np.array_equal(a.stamps, b.stamps) and np.array_equal(a.positions, b.positions)
 

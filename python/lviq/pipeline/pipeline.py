@@ -54,18 +54,23 @@ class Playback:
     """Hands measurements over no sooner than the recording's own clock says, `rate` times its
     speed (None: at once), the way `rosbag play -r` feeds a live estimator. `lag_ms` records how
     far behind that clock each measurement was handed over: near zero while the estimator keeps
-    up, growing when it cannot (its CPU, or the reader's, is the limit)."""
+    up, growing when it cannot (its CPU, or the reader's, is the limit). A step of the stamps
+    longer than `MAX_STEP_S` (a paused logger, a sensor clock that stepped) is not waited for:
+    the clock starts again there, like `rosbag play --skip-empty`, and `gaps_skipped` counts it."""
+
+    MAX_STEP_S = 1.0  # as lviq.datasets.stamps.JUMP_S: no sensor of a running robot is this silent
 
     def __init__(self, rate: Optional[float], clock: Callable[[], float] = time.perf_counter,
                  sleep: Callable[[float], None] = time.sleep):
         self.rate, self.clock, self.sleep = rate, clock, sleep
-        self.start: Optional[tuple] = None  # (recording t, wall t) of the first measurement
-        self.newest, self.lag_ms = None, []
+        self.start: Optional[tuple] = None  # (recording t, wall t) the clock runs from
+        self.newest, self.lag_ms, self.gaps_skipped = None, [], 0
 
     def wait(self, t: float) -> None:
         if self.rate is None:
             return
-        if self.start is None:
+        if self.start is None or t - self.newest > self.MAX_STEP_S:
+            self.gaps_skipped += self.start is not None
             self.start, self.newest = (t, self.clock()), t
         # A scan is stamped by its end, so stamps may step back a little: pace by the newest seen.
         self.newest = max(self.newest, t)
@@ -81,7 +86,8 @@ class Playback:
             return None
         lag = np.asarray(self.lag_ms or [0.0])
         return {"rate": self.rate, "lag_median_ms": float(np.median(lag)),
-                "lag_p95_ms": float(np.percentile(lag, 95)), "lag_max_ms": float(lag.max())}
+                "lag_p95_ms": float(np.percentile(lag, 95)), "lag_max_ms": float(lag.max()),
+                "gaps_skipped": self.gaps_skipped}
 
 
 class Pipeline:
