@@ -176,10 +176,14 @@ def test_repeats_give_the_median_time_and_check_the_trajectories(smoke_dir, tmp_
     (row,) = bench["rows"]
     assert row["repeats"] == 3 and len(row["realtime_factors"]) == 3
     assert row["realtime_factor"] == pytest.approx(float(np.median(row["realtime_factors"])))
+    cpu = row["cpu_per_recording_s_runs"]
+    assert len(cpu) == 3 and all(0.01 < c < 2.0 for c in cpu)  # lio on 2 cores: some, at most both
+    assert row["cpu_per_recording_s"] == pytest.approx(float(np.median(cpu)))
     assert len(row["trajectory_digest"]) == 64
     assert not any("differ" in n for n in row["notes"]), row["notes"]
     md = (out / "bench.md").read_text()
     assert "3 runs)" in md and "first of 3 runs" in md
+    assert f"| {row['cpu_per_recording_s']:.3f} ({min(cpu):.3f}-{max(cpu):.3f}) |" in md
     from lviq.trajectory import read_tum
 
     kept = read_tum(out / "trajectories" / "smoke_lio.tum")  # the first run's, whose scores the row has
@@ -192,10 +196,11 @@ def test_merged_repeats_say_when_the_trajectories_differ():
     def run(digest, ate, rtf, median_ms):
         return BenchRow("s", "m", ate_rmse_m=ate, realtime_factor=rtf, trajectory_digest=digest,
                         timing_ms={"viko": {"calls": 10, "median_ms": median_ms, "p95_ms": 2 * median_ms,
-                                            "total_ms": 10 * median_ms}})
+                                            "total_ms": 10 * median_ms}}, cpu_per_recording_s=1.0 / rtf)
 
     row = merge_repeats([run("a", 0.003, 2.0, 20.0), run("b", 0.004, 3.0, 10.0), run("a", 0.003, 2.5, 30.0)])
     assert row.repeats == 3 and row.realtime_factors == [2.0, 3.0, 2.5] and row.realtime_factor == 2.5
+    assert row.cpu_per_recording_s_runs == [0.5, 1 / 3, 0.4] and row.cpu_per_recording_s == 0.4
     assert row.timing_ms["viko"] == {"calls": 10, "median_ms": 20.0, "p95_ms": 40.0, "total_ms": 200.0}
     assert row.ate_rmse_m == 0.003
     assert row.notes == ["the 3 runs' trajectories differ (ATE 3.00-4.00 mm); the scores are the first run's"]

@@ -58,7 +58,8 @@ def _peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: kB
 
 
-def _cpu_seconds() -> float:
+def process_cpu_seconds() -> float:
+    """User + system CPU of this process so far, all its threads."""
     u = resource.getrusage(resource.RUSAGE_SELF)
     return u.ru_utime + u.ru_stime
 
@@ -123,9 +124,9 @@ def run_mode(recording_dir, mode: str, max_seconds: Optional[float] = None, over
             rss_mb.append(_current_rss_mb())
 
     pipe.listeners.append(sample)
-    cpu0 = _cpu_seconds()
+    cpu0 = process_cpu_seconds()
     result = pipe.run(recording, ground_truth=False)
-    cpu = _cpu_seconds() - cpu0
+    cpu = process_cpu_seconds() - cpu0
     return _mode_run(mode, result, cpu, rss_t=np.array(rss_t), rss_mb=np.array(rss_mb))
 
 
@@ -169,11 +170,11 @@ def run_mode_from_memory(recording_dir, mode: str, max_seconds: Optional[float] 
 
     def feed():
         nonlocal wall, cpu
-        w0, c0 = time.perf_counter(), _cpu_seconds()
+        w0, c0 = time.perf_counter(), process_cpu_seconds()
         for m in window:
             pipe.process(m)
         wall += time.perf_counter() - w0
-        cpu += _cpu_seconds() - c0
+        cpu += process_cpu_seconds() - c0
         window.clear()
 
     try:
@@ -186,10 +187,10 @@ def run_mode_from_memory(recording_dir, mode: str, max_seconds: Optional[float] 
         feed()
     finally:
         opened.close()
-    w0, c0 = time.perf_counter(), _cpu_seconds()
+    w0, c0 = time.perf_counter(), process_cpu_seconds()
     pipe.finish()
     wall += time.perf_counter() - w0
-    cpu += _cpu_seconds() - c0
+    cpu += process_cpu_seconds() - c0
     result = RunResult.collect(pipe, opened.report, wall, limit.stopped_by, getattr(opened, "duration", None))
     return _mode_run(mode, result, cpu)
 
@@ -199,9 +200,9 @@ def _kiss_child(recording_dir: str, gt_path: str, max_seconds: Optional[float]):
     from lviq.trajectory import read_tum
 
     gt = read_tum(gt_path)
-    cpu0 = _cpu_seconds()
+    cpu0 = process_cpu_seconds()
     row = run_kiss_icp(Path(recording_dir).name, Path(recording_dir), gt, max_seconds)
-    return row, _peak_rss_mb(), _cpu_seconds() - cpu0
+    return row, _peak_rss_mb(), process_cpu_seconds() - cpu0
 
 
 def _guarded(fn, args):

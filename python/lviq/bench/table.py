@@ -7,7 +7,9 @@ KISS-ICP (PyPI `kiss-icp`) as a baseline, on simulated recordings, scored by `lv
 With `repeats`, every method runs that many times, in rounds (each method once per round, so a
 slow spell of a shared machine falls on all of them); a row then holds the median realtime
 factor and per-module times, all runs' realtime factors, and says so if the runs' trajectories
-were not the same.
+were not the same. Each row also gives the CPU its runs took (all threads of the process) per
+second of recording: on a machine whose speed swings, a steadier measure of the work than the
+wall time, and the one that bounds the realtime factor (2 cores: at most 2 / CPU per s).
 """
 
 from __future__ import annotations
@@ -21,6 +23,8 @@ from typing import Dict, List, Optional
 
 import numpy as np
 import yaml
+
+from .child_run import process_cpu_seconds
 
 KISS_ICP = "kiss_icp"
 
@@ -48,6 +52,8 @@ class BenchRow:
     trajectory_digest: Optional[str] = None  # sha256 of the stamps and poses (float64 bytes)
     repeats: int = 1
     realtime_factors: List[float] = field(default_factory=list)  # each run's, with repeats
+    cpu_per_recording_s: Optional[float] = None  # process CPU s (all threads) per recording s; median of the runs
+    cpu_per_recording_s_runs: List[float] = field(default_factory=list)  # each run's, with repeats
 
     @property
     def cell(self) -> str:
@@ -87,6 +93,9 @@ def merge_repeats(runs: List[BenchRow]) -> BenchRow:
     row.realtime_factors = [r.realtime_factor for r in runs if r.realtime_factor is not None]
     if row.realtime_factors:
         row.realtime_factor = float(np.median(row.realtime_factors))
+    row.cpu_per_recording_s_runs = [r.cpu_per_recording_s for r in runs if r.cpu_per_recording_s is not None]
+    if row.cpu_per_recording_s_runs:
+        row.cpu_per_recording_s = float(np.median(row.cpu_per_recording_s_runs))
     for module, t in row.timing_ms.items():
         for key in ("median_ms", "p95_ms", "total_ms"):
             values = [r.timing_ms[module][key] for r in runs if key in r.timing_ms.get(module, {})]
@@ -131,11 +140,16 @@ def run_mode(scenario: str, recording_dir: Path, mode: str, gt, max_seconds=None
     row = BenchRow(scenario, mode)
     try:
         config, _ = build_config(recording, mode=mode, options={"max_seconds": max_seconds})
-        result = Pipeline(config).run(recording, ground_truth=False)
+        pipeline = Pipeline(config)
+        cpu0 = process_cpu_seconds()
+        result = pipeline.run(recording, ground_truth=False)
+        cpu = process_cpu_seconds() - cpu0
     except ConfigError as exc:
         row.unavailable = str(exc).strip().splitlines()[0]
         return row
     row.realtime_factor = result.realtime_factor
+    if result.recording_seconds > 0:
+        row.cpu_per_recording_s = cpu / result.recording_seconds
     row.notes = result.problems()
     row.timing_ms = timing_summary(result.timings)
     if len(result.trajectory) == 0:
@@ -171,7 +185,7 @@ def run_kiss_icp(scenario: str, recording_dir: Path, gt, max_seconds=None,
     odometry = KissICP(config)
     T_il = _T_imu_lidar(recording_dir)
     T_li = np.linalg.inv(T_il)
-    stamps, poses, ms, first_t, wall0 = [], [], [], None, time.perf_counter()
+    stamps, poses, ms, first_t, wall0, cpu0 = [], [], [], None, time.perf_counter(), process_cpu_seconds()
     with ds.open(recording_dir / "recording.mcap", preset="go1",
                  topics={r: None for r in ("cam0", "cam1", "cam0_info", "cam1_info", "joints",
                                            "ground_truth")}) as rec:
@@ -188,13 +202,15 @@ def run_kiss_icp(scenario: str, recording_dir: Path, gt, max_seconds=None,
             ms.append((time.perf_counter() - t0) * 1e3)
             stamps.append(m.t)
             poses.append(T_il @ odometry.last_pose @ T_li)
-    wall = time.perf_counter() - wall0
+    wall, cpu = time.perf_counter() - wall0, process_cpu_seconds() - cpu0
     if not poses:
         row.unavailable = "no LiDAR scans"
         return row
     P = np.asarray(poses)
     row.timing_ms = timing_summary({"kiss_icp_scan": ms})
     row.realtime_factor = (stamps[-1] - first_t) / wall if wall > 0 else None
+    if stamps[-1] > first_t:
+        row.cpu_per_recording_s = cpu / (stamps[-1] - first_t)
     traj = Trajectory(np.asarray(stamps), P[:, :3, 3], Rotation.from_matrix(P[:, :3, :3]).as_quat())
     return _score(row, traj, gt, trajectories)
 
@@ -232,9 +248,10 @@ def markdown(rows: List[BenchRow], title: str = "lviq bench") -> str:
         lines.append(f"| {m} | " + " | ".join(cell[m, s].cell if (m, s) in cell else "-" for s in scenarios) + " |")
     notes = [f"- {r.scenario} {r.method}: {n}" for r in rows for n in r.notes]
     lines += ["", "Notes (what each run reported):", "", *notes] if notes else []
-    lines += ["", "Timing: median / p95 ms per call of each module; realtime factor = recording s / wall s.", "",
-              "| scenario | method | module | median ms | p95 ms | calls | realtime factor |",
-              "|---|---|---|---|---|---|---|"]
+    lines += ["", "Timing: median / p95 ms per call of each module; realtime factor = recording s / wall s; "
+              "CPU = CPU s of the process (all threads) per recording s.", "",
+              "| scenario | method | module | median ms | p95 ms | calls | realtime factor | CPU |",
+              "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if r.unavailable is not None and not r.timing_ms:
             continue
@@ -242,9 +259,12 @@ def markdown(rows: List[BenchRow], title: str = "lviq bench") -> str:
         if len(r.realtime_factors) > 1:
             rtf += (f" ({min(r.realtime_factors):.2f}-{max(r.realtime_factors):.2f}x, "
                     f"{len(r.realtime_factors)} runs)")
+        cpu = "-" if r.cpu_per_recording_s is None else f"{r.cpu_per_recording_s:.3f}"
+        if len(r.cpu_per_recording_s_runs) > 1:
+            cpu += f" ({min(r.cpu_per_recording_s_runs):.3f}-{max(r.cpu_per_recording_s_runs):.3f})"
         for module, t in r.timing_ms.items():
             lines.append(f"| {r.scenario} | {r.method} | {module} | {t['median_ms']:.2f} | {t['p95_ms']:.2f} "
-                         f"| {t['calls']} | {rtf} |")
+                         f"| {t['calls']} | {rtf} | {cpu} |")
     return "\n".join(lines) + "\n"
 
 
