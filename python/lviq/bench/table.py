@@ -8,8 +8,8 @@ With `repeats`, every method runs that many times, in rounds (each method once p
 slow spell of a shared machine falls on all of them); a row then holds the median realtime
 factor and per-module times, all runs' realtime factors, and says so if the runs' trajectories
 were not the same. Each row also gives the CPU its runs took (all threads of the process) per
-second of recording: on a machine whose speed swings, a steadier measure of the work than the
-wall time, and the one that bounds the realtime factor (2 cores: at most 2 / CPU per s).
+second of recording, which bounds the realtime factor (2 cores: at most 2 / CPU per s); how
+close a row comes says how well its threads keep the cores busy.
 """
 
 from __future__ import annotations
