@@ -14,6 +14,7 @@ are not fed (nor decoded by `run`).
 from __future__ import annotations
 
 import time
+from array import array
 from pathlib import Path
 from typing import Callable, List, Optional
 
@@ -64,7 +65,8 @@ class Playback:
                  sleep: Callable[[float], None] = time.sleep):
         self.rate, self.clock, self.sleep = rate, clock, sleep
         self.start: Optional[tuple] = None  # (recording t, wall t) the clock runs from
-        self.newest, self.lag_ms, self.gaps_skipped = None, [], 0
+        # One per measurement (~1,000 a second on a legged robot): doubles, not float objects.
+        self.newest, self.lag_ms, self.gaps_skipped = None, array("d"), 0
 
     def wait(self, t: float) -> None:
         if self.rate is None:
