@@ -5,6 +5,7 @@ Ctrl-C, a sensor that stops), what the core dropped, and the files of a run."""
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import replace
 
 import numpy as np
@@ -205,6 +206,22 @@ def test_playback_paces_a_run_and_keeps_its_trajectory(recording, lidar_stream):
     assert set(paced.timing()["playback"]) == {"rate", "lag_median_ms", "lag_p95_ms", "lag_max_ms", "gaps_skipped"}
     a, b = fast.trajectory, paced.trajectory
     assert np.array_equal(a.stamps, b.stamps) and np.array_equal(a.positions, b.positions)
+
+
+def test_the_summary_says_how_far_a_paced_run_fell_behind_and_the_gaps_it_skipped(recording, lidar_stream):
+    from types import SimpleNamespace
+
+    from rich.console import Console
+
+    from lviq.pipeline.command import summary_table
+
+    result = ss.pipeline(recording, "lio", playback_rate=8.0).run(ss.ListRecording(lidar_stream))
+    result.playback["gaps_skipped"] = 2  # as a recording with two silent spans would give
+    console = Console(width=200, record=True)
+    console.print(summary_table(result, SimpleNamespace(metrics=None), recording))
+    text = console.export_text()
+    assert "behind the 8x playback (ms median / p95 / max)" in text
+    assert re.search(r"gaps of > 1 s in the stamps, not waited for\W+2\b", text), text
 
 
 def test_ctrl_c_keeps_what_was_computed(recording, lidar_stream):

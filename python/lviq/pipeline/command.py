@@ -51,7 +51,10 @@ def summary_table(result, outputs, recording: Path) -> Table:
         table.add_row(f"behind the {p['rate']:g}x playback (ms median / p95 / max)",
                       f"{p['lag_median_ms']:.1f} / {p['lag_p95_ms']:.1f} / {p['lag_max_ms']:.1f}")
         if p["gaps_skipped"]:
-            table.add_row("gaps of > 1 s in the stamps, not waited for", str(p["gaps_skipped"]), style="yellow")
+            from .pipeline import Playback
+
+            table.add_row(f"gaps of > {Playback.MAX_STEP_S:g} s in the stamps, not waited for", str(p["gaps_skipped"]),
+                          style="yellow")
     table.add_section()
     for name, n in result.report.counters().items():
         table.add_row(name.replace("_", " "), str(n), style="yellow" if n else "dim")

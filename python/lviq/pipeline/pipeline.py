@@ -21,6 +21,7 @@ from typing import Callable, List, Optional
 import numpy as np
 
 from lviq.datasets import GroundTruthPose, ImuSample, JointState, LidarScan, StereoFrame
+from lviq.datasets.stamps import JUMP_S
 
 from .config import ConfigError, PipelineConfig, resolved, stereo_cameras, to_estimator_config
 from .prefetch import Prefetch
@@ -59,7 +60,7 @@ class Playback:
     longer than `MAX_STEP_S` (a paused logger, a sensor clock that stepped) is not waited for:
     the clock starts again there, like `rosbag play --skip-empty`, and `gaps_skipped` counts it."""
 
-    MAX_STEP_S = 1.0  # as lviq.datasets.stamps.JUMP_S: no sensor of a running robot is this silent
+    MAX_STEP_S = JUMP_S  # the reader's clock jump: no sensor of a running robot is this silent
 
     def __init__(self, rate: Optional[float], clock: Callable[[], float] = time.perf_counter,
                  sleep: Callable[[float], None] = time.sleep):
