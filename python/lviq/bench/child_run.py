@@ -7,7 +7,8 @@ i.e. interpreter, reader and estimator together) and runs do not share caches or
     run = run_mode_from_memory_in_child(recording_dir, "liko")  # the core without the reader beside it
     row, rss_mb, cpu_s = run_kiss_icp_in_child(recording_dir, gt_path)
 
-Used by `lviq.bench.liko` and `lviq.bench.legs_slip`.
+Used by `lviq.bench.liko`, `lviq.bench.legs_slip` and `lviq.bench.threads` (`in_child` runs any picklable
+function so).
 """
 
 from __future__ import annotations
@@ -114,7 +115,7 @@ def _health_arrays(estimates) -> Dict[str, np.ndarray]:
 
 def run_mode(recording_dir, mode: str, max_seconds: Optional[float] = None, overrides: Tuple[str, ...] = ()) -> ModeRun:
     """Mode `mode` on DIR/recording.mcap in this process (peak RSS is then the process's so far)."""
-    recording, pipe = _mode_pipeline(recording_dir, mode, max_seconds, overrides)
+    recording, pipe = mode_pipeline(recording_dir, mode, max_seconds, overrides)
     rss_t, rss_mb, last = [], [], [None]
 
     def sample(m, _new, _pipe):
@@ -130,7 +131,7 @@ def run_mode(recording_dir, mode: str, max_seconds: Optional[float] = None, over
     return _mode_run(mode, result, cpu, rss_t=np.array(rss_t), rss_mb=np.array(rss_mb))
 
 
-def _mode_pipeline(recording_dir, mode: str, max_seconds: Optional[float], overrides: Tuple[str, ...]):
+def mode_pipeline(recording_dir, mode: str, max_seconds: Optional[float], overrides: Tuple[str, ...]):
     """DIR/recording.mcap and a Pipeline of mode `mode` for it (the config as `lviq run` builds it)."""
     from lviq.pipeline import Pipeline, build_config
 
@@ -163,7 +164,7 @@ def run_mode_from_memory(recording_dir, mode: str, max_seconds: Optional[float] 
     from lviq.pipeline.pipeline import RecordingTimeLimit
     from lviq.pipeline.result import RunResult
 
-    recording, pipe = _mode_pipeline(recording_dir, mode, max_seconds, overrides)
+    recording, pipe = mode_pipeline(recording_dir, mode, max_seconds, overrides)
     opened = ds.open(recording, preset=pipe.config.preset, topics=pipe.unused_topics() | {"ground_truth": None})
     messages, window, limit = opened.messages(), [], RecordingTimeLimit(max_seconds)
     wall = cpu = 0.0
@@ -216,7 +217,7 @@ def _guarded(fn, args):
         return False, f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"
 
 
-def _in_child(fn, *args):
+def in_child(fn, *args):
     # spawn: a fresh interpreter, nothing inherited from the parent's heap.
     with multiprocessing.get_context("spawn").Pool(1, maxtasksperchild=1) as pool:
         ok, value = pool.apply(_guarded, (fn, args))
@@ -228,15 +229,15 @@ def _in_child(fn, *args):
 def run_mode_in_child(recording_dir: Path, mode: str, max_seconds: Optional[float] = None,
                       overrides: Tuple[str, ...] = ()) -> ModeRun:
     """Mode `mode` of the real estimator on DIR/recording.mcap in a child process."""
-    return _in_child(run_mode, str(recording_dir), mode, max_seconds, tuple(overrides))
+    return in_child(run_mode, str(recording_dir), mode, max_seconds, tuple(overrides))
 
 
 def run_mode_from_memory_in_child(recording_dir: Path, mode: str, max_seconds: Optional[float] = None,
                                   overrides: Tuple[str, ...] = ()) -> ModeRun:
     """run_mode_from_memory in a child process."""
-    return _in_child(run_mode_from_memory, str(recording_dir), mode, max_seconds, tuple(overrides))
+    return in_child(run_mode_from_memory, str(recording_dir), mode, max_seconds, tuple(overrides))
 
 
 def run_kiss_icp_in_child(recording_dir: Path, gt_path: Path, max_seconds: Optional[float] = None):
     """`lviq.bench.table.run_kiss_icp` in a child process: (BenchRow, peak RSS MB, CPU s of the run)."""
-    return _in_child(_kiss_child, str(recording_dir), str(gt_path), max_seconds)
+    return in_child(_kiss_child, str(recording_dir), str(gt_path), max_seconds)
