@@ -70,7 +70,7 @@ struct EstimatorConfig {
   bool viko_foot_factors = false;
   /// OpenCV's parallel loops in the front end (KLT, pyramids) on its worker threads. Off by
   /// default: on few cores those workers take the core the estimator's thread needs, and the
-  /// splitting costs CPU (docs/viko.md "OpenCV's loops on the front end's thread"); the tracks
+  /// splitting costs CPU (docs/viko_time.md "OpenCV's loops on the front end's thread"); the tracks
   /// are the same either way.
   bool front_end_opencv_threads = false;
   double legs_update_period = 0.02;     ///< [s] of joint data between leg updates (modes legs, viko)

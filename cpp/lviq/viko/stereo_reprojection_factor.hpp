@@ -10,7 +10,7 @@
 // The body poses and the IMU-camera extrinsic T_b_cl of eq. 1 are the same state written
 // T_w_b = T_w_cl·T_b_cl⁻¹ (the IMU and leg factors see them so, composed_pose_factor.hpp), so the
 // estimated T_b_cl is in no visual residual: a left observation ties two frames and λ, a right
-// one T_cl_cr besides (docs/viko.md "The window in the camera's frame").
+// one T_cl_cr besides (docs/viko_time.md "The window in the camera's frame").
 // Parameter blocks: poses T_w_cl and T_cl_cr (7: p, q xyzw) on PoseManifold, λ (1). Jacobians
 // are analytic.
 #include <ceres/ceres.h>

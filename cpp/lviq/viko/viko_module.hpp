@@ -65,7 +65,7 @@ struct VikoConfig {
   bool estimate_extrinsics = true;
   /// With estimate_extrinsics: T_cam0_cam1 estimated too (a block on every right-camera
   /// residual); false holds it at the prior's and moves the rig as one through T_imu_cam0
-  /// (docs/viko.md "The stereo pair held rigid").
+  /// (docs/viko_time.md "The stereo pair held rigid").
   bool estimate_stereo_extrinsic = true;
   double min_extrinsic_variance = 1e-12;  ///< prior variance below which extrinsics stay constant
   double pixel_sigma = 1.5;             ///< px, observation noise
@@ -74,22 +74,22 @@ struct VikoConfig {
   int max_iterations = 6;               ///< per solve (a second, shorter one polishes after outliers)
   /// Iterations of the solve after the outlier gate removed observations (0: none, the next
   /// frame's solve absorbs the change, as VINS-Fusion does). One step gives the ATE of two on
-  /// every built-in scenario; none costs the corridor 6 % (docs/viko.md "The polish").
+  /// every built-in scenario; none costs the corridor 6 % (docs/viko_time.md "The polish").
   int polish_iterations = 1;
   /// The polish runs only when the gate removed at least this many features (1: whenever it
   /// removed one). A few features move the optimum by less than the next frame's solve takes in
   /// its stride: the gate removes some in 85 % of campus_trot's frames, 6 or more in 2 %, and
   /// polishing only those gives the ATE of polishing all at a sixth less window solve
-  /// (docs/viko.md "The polish").
+  /// (docs/viko_time.md "The polish").
   int polish_min_outliers = 6;
   /// A solve stops once an iteration lowers the cost by less than this fraction. Ceres' default
   /// (1e-6) ran every solve to the iteration cap although nearly all of the cost's decrease is
   /// in the first steps; 1e-3 stops there (4 instead of 10 iterations per frame on campus_trot)
-  /// at the same ATE over a common alignment span (docs/viko.md "Stopping rule").
+  /// at the same ATE over a common alignment span (docs/viko_time.md "Stopping rule").
   double function_tolerance = 1e-3;
   /// A solve also stops before a step once the step along the cost's gradient (max-norm, on the
   /// manifold) is below this. Ceres' default (1e-10) stops none of the window's solves; 300 saves
-  /// 6–22 % of the iterations for up to 3 % of the ATE (docs/viko.md "One step per frame").
+  /// 6–22 % of the iterations for up to 3 % of the ATE (docs/viko_time.md "One step per frame").
   double gradient_tolerance = 1e-10;
   /// s per solve. A time limit makes the result depend on the machine's load (not
   /// deterministic); the iteration cap bounds the time instead unless real time asks for one.
@@ -97,7 +97,7 @@ struct VikoConfig {
   /// Window frames that must have seen a feature before it enters the solve (FeatureManager's
   /// selection, after VINS-Fusion's; 1: every stereo-triangulated track at once, the default).
   /// 3 halves the window's features on campus_trot: ~8 % less CPU and the same ATE in mode
-  /// full, but vio's ATE 25 % worse there (docs/viko.md "Fewer residuals").
+  /// full, but vio's ATE 25 % worse there (docs/viko_time.md "Fewer residuals").
   int min_feature_observations = 1;
   int min_features = 20;                ///< tracked features below which a frame is not used
   int min_constraining = 12;            ///< features seen in the newest and an older frame

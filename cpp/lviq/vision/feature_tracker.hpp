@@ -96,7 +96,7 @@ class StereoFeatureTracker {
   FeatureTrackerOptions options_;
   // Image buffers kept from frame to frame: OpenCV writes into a buffer of the right size
   // instead of allocating one, and a fresh allocation of this size is fresh pages from the
-  // kernel, faulted in and zeroed, on the worker thread (docs/viko.md "The tracker's buffers").
+  // kernel, faulted in and zeroed, on the worker thread (docs/viko_time.md "The tracker's buffers").
   std::vector<cv::Mat> pyramid_;           // the current left image's (the frame before last's buffers)
   std::vector<cv::Mat> previous_pyramid_;  // the last frame's left image's, valid when has_previous_
   std::vector<cv::Mat> right_pyramid_;

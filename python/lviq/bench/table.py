@@ -31,7 +31,7 @@ KISS_ICP = "kiss_icp"
 # The bench aligns every method over the same motion: the poses of its first 50 s, which are the
 # paper's 500 poses (Sec. IV) at the 10 Hz of a LiDAR odometry. Counted in poses, an estimate that
 # also emits a pose per camera frame (~25 Hz) would be aligned on its first 20 s only — on
-# campus_trot a straight walk that leaves the alignment's roll to the noise (docs/viko.md).
+# campus_trot a straight walk that leaves the alignment's roll to the noise (docs/viko_time.md "Stopping rule").
 ALIGN_SECONDS = 50.0
 
 

@@ -13,7 +13,7 @@ instead a whole-estimator mode on DIR/recording.mcap fed from memory (`run_mode_
 the reader does not compete for the cores) and prints the per-frame split of the VIKO steps
 from the health record, the CPU seconds per recording second, the feeding's realtime factor and
 the ATE aligned on the first `--align-seconds` and on all poses (a span in seconds is fair to
-modes of any pose rate; docs/viko.md "Stopping rule"):
+modes of any pose rate; docs/viko_time.md "Stopping rule"):
 
     python -m lviq.bench.viko --recording ~/.cache/lviq/sim/campus_trot [--mode full]
         [--max-seconds S] [--set viko.function_tolerance=1e-6 ...]
