@@ -14,14 +14,21 @@ except ImportError:  # no `sim` extra: smoke_dir skips
 
 
 @pytest.fixture(scope="session")
-def smoke_dir(tmp_path_factory) -> Path:
+def simulator() -> None:
+    """Skips unless the simulator can run here (the `sim` extra and the robot models)."""
     pytest.importorskip("mujoco")
     pytest.importorskip("cv2")
-    from lviq.sim import ScenarioError, simulate
+    from lviq.sim import ScenarioError
     from lviq.sim.robot import find_urdf
 
     try:
         find_urdf("go1")
     except ScenarioError as e:
         pytest.skip(f"robot models not available: {e}")
+
+
+@pytest.fixture(scope="session")
+def smoke_dir(simulator, tmp_path_factory) -> Path:
+    from lviq.sim import simulate
+
     return simulate("smoke", tmp_path_factory.mktemp("smoke"))
