@@ -95,6 +95,7 @@ bench: build
 	# Issue figures on the long recordings (simulated into the cache first when missing: slow).
 	$(PY) -m lviq.bench.liko       # campus_trot timing/KISS-ICP/RSS, corridor_trot degeneracy -> results/liko
 	$(PY) -m lviq.bench.legs_slip  # campus_slip legs drift and foot residuals -> results/legs_slip
+	$(PY) -m lviq.bench.threads --recording $(HOME)/.cache/lviq/sim/campus_trot --mode full --max-seconds 60  # where the wall time goes
 
 clean:
 	rm -rf build dist $(VENV)
