@@ -109,6 +109,9 @@ void bindConfig(py::module_& m) {
              "features the outlier gate must remove for the polish to run");
   field<double>(cls, "viko_function_tolerance", D([](Config& c) -> double& { return c.viko.function_tolerance; }),
                 "a solve stops when an iteration lowers the cost by less than this fraction");
+  field<double>(cls, "viko_function_tolerance_lidar",
+                D([](Config& c) -> double& { return c.viko.function_tolerance_lidar; }),
+                "the same after a LiDAR update that constrained the position in every direction");
   field<double>(cls, "viko_gradient_tolerance", D([](Config& c) -> double& { return c.viko.gradient_tolerance; }),
                 "a solve stops before a step when the step along the gradient (max-norm) is below this");
   field<int>(cls, "viko_min_feature_observations", N([](Config& c) -> int& { return c.viko.min_feature_observations; }),

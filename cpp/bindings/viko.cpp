@@ -31,6 +31,7 @@ py::dict healthDict(const VikoHealth& h) {
   d["ndt_cells"] = h.ndt_cells;
   d["foot_factors"] = h.foot_factors;
   d["outliers_removed"] = h.outliers_removed;
+  d["function_tolerance"] = h.function_tolerance;
   d["solve_iterations"] = h.solve_iterations;
   d["initial_cost"] = h.initial_cost;
   d["final_cost"] = h.final_cost;
@@ -79,6 +80,7 @@ void bindVikoModule(py::module_& m) {
       .def_readwrite("min_features", &VikoConfig::min_features)
       .def_readwrite("min_feature_observations", &VikoConfig::min_feature_observations)
       .def_readwrite("function_tolerance", &VikoConfig::function_tolerance)
+      .def_readwrite("function_tolerance_lidar", &VikoConfig::function_tolerance_lidar)
       .def_readwrite("gradient_tolerance", &VikoConfig::gradient_tolerance)
       .def_readwrite("min_constraining", &VikoConfig::min_constraining)
       .def_readwrite("dark_mean_intensity", &VikoConfig::dark_mean_intensity)

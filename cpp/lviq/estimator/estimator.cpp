@@ -303,6 +303,7 @@ void Estimator::handleScan(const QueuedScan& scan) {
   const LikoResult r = liko_.update(prior, propagator_.covariance(), pre.cloud.points, &map_, legs);
   propagator_.setState(r.state, r.covariance);
   propagator_.resetHistory();
+  lidar_constrained_ = r.lidar_used && r.degenerate_dims == 0;
   addTiming("liko_update", msSince(start));
 
   start = Clock::now();
@@ -358,6 +359,7 @@ void Estimator::addLikoHealth(Health& h, const LikoResult& r) const {
   h["scan_points"] = static_cast<std::int64_t>(r.scan_points);
   h["matched_points"] = static_cast<std::int64_t>(r.matched_points);
   h["degeneracy"] = r.degeneracy();
+  h["degenerate_dims"] = static_cast<std::int64_t>(r.degenerate_dims);
   for (int k = 0; k < 3; ++k) h[std::string("degenerate_direction_") + "xyz"[k]] = r.degenerate_direction(k);
   std::int64_t used = 0;
   for (const LegHealth& leg : r.legs) {

@@ -85,6 +85,9 @@ void EstimatorConfig::validate() const {
   if (!(viko.function_tolerance > 0.0 && viko.function_tolerance < 1.0)) {
     fail("viko.function_tolerance must be in (0, 1)");
   }
+  if (!(viko.function_tolerance_lidar > 0.0 && viko.function_tolerance_lidar < 1.0)) {
+    fail("viko.function_tolerance_lidar must be in (0, 1)");
+  }
   if (!(viko.gradient_tolerance > 0.0)) fail("viko.gradient_tolerance must be > 0");
   if (!(viko.min_mean_intensity >= 0.0)) fail("viko.min_mean_intensity must be >= 0");
   if (viko.tracker.window_size < 3) fail("viko.klt_window must be >= 3 px");

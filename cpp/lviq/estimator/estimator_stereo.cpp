@@ -26,7 +26,8 @@ void Estimator::handleStereo(const QueuedFrame& frame) {
   if (carried && viko_->numFrames() > 0) imu_only = ImuOnlyPrior{imu_only_.state(), imu_only_.covariance()};
   // The frame's superpixel labels came with its tracks: the image is not needed here.
   const VikoResult r =
-      viko_->processTracked(tracked, propagator_.state(), propagator_.covariance(), imu_only ? &*imu_only : nullptr);
+      viko_->processTracked(tracked, propagator_.state(), propagator_.covariance(), imu_only ? &*imu_only : nullptr,
+                            lidar_constrained_);
   if (r.updated) {
     propagator_.setStateKeepingHistory(r.state, r.covariance);
     ++counters_.viko_updates;
@@ -64,6 +65,7 @@ void Estimator::addVikoHealth(Health& h, const VikoResult& r) const {
   h["foot_factors"] = static_cast<N>(v.foot_factors);
   h["outliers_removed"] = static_cast<N>(v.outliers_removed);
   h["solve_iterations"] = static_cast<N>(v.solve_iterations);
+  h["solve_function_tolerance"] = v.function_tolerance;
   h["solve_ms"] = v.solve_ms;
   h["solve_setup_ms"] = v.solve_setup_ms;
   h["solve_jacobian_ms"] = v.solve_jacobian_ms;

@@ -198,7 +198,7 @@ std::vector<long> SlidingWindow::featuresAnchoredIn(long frame) const {
   return ids;
 }
 
-ceres::Solver::Summary SlidingWindow::solve(int max_iterations) {
+ceres::Solver::Summary SlidingWindow::solve(int max_iterations, double function_tolerance) {
   ceres::Problem::Options problem_options;
   problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -232,7 +232,7 @@ ceres::Solver::Summary SlidingWindow::solve(int max_iterations) {
   options.linear_solver_type = config_.linear_solver;
   options.max_num_iterations = max_iterations < 0 ? config_.max_iterations : max_iterations;
   options.max_solver_time_in_seconds = config_.max_solver_time;
-  options.function_tolerance = config_.function_tolerance;
+  options.function_tolerance = function_tolerance > 0.0 ? function_tolerance : config_.function_tolerance;
   options.gradient_tolerance = config_.gradient_tolerance;
   options.num_threads = 1;  // deterministic
   if (overflowing_ == 0 && !features_.empty() &&

@@ -170,8 +170,9 @@ TrackedFrame VikoModule::track(double t, const cv::Mat& left, const cv::Mat& rig
 }
 
 VikoResult VikoModule::processTracked(const TrackedFrame& frame, const State& prior, const StateCovariance& P_prior,
-                                      const ImuOnlyPrior* imu_only) {
-  VikoResult r = process(frame.t, frame.tracks, prior, P_prior, cv::Mat(), frame.superpixel_labels, imu_only);
+                                      const ImuOnlyPrior* imu_only, bool lidar_constrained) {
+  VikoResult r =
+      process(frame.t, frame.tracks, prior, P_prior, cv::Mat(), frame.superpixel_labels, imu_only, lidar_constrained);
   dropImuBefore(frame.t);
   r.health.front_end_ms = frame.front_end_ms;
   r.health.superpixels_ms = frame.superpixels_ms;
@@ -203,7 +204,7 @@ void VikoModule::dropImuBefore(double t) {
 
 VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const State& prior,
                                const StateCovariance& P_prior, const cv::Mat& image, const cv::Mat& labels,
-                               const ImuOnlyPrior* imu_only) {
+                               const ImuOnlyPrior* imu_only, bool lidar_constrained) {
   VikoResult result;
   result.t = t;
   result.state = prior;
@@ -317,14 +318,18 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
     h.solve_jacobian_ms += 1e3 * s.jacobian_evaluation_time_in_seconds;
     h.solve_linear_ms += 1e3 * s.linear_solver_time_in_seconds;
   };
-  ceres::Solver::Summary summary = window_->solve();
+  // A window without a marginalisation prior is still starting: its biases, extrinsics and
+  // depths rest on few frames, so it converges to the tight tolerance whatever the LiDAR says.
+  h.function_tolerance = lidar_constrained && window_->hasPrior() ? config_.function_tolerance_lidar
+                                                                  : config_.function_tolerance;
+  ceres::Solver::Summary summary = window_->solve(-1, h.function_tolerance);
   h.initial_cost = summary.initial_cost;
   account(summary);
   h.outliers_removed = features_->removeOutliers(*window_);
   if (h.outliers_removed > 0 && h.outliers_removed >= config_.polish_min_outliers && config_.polish_iterations > 0 &&
       summary.IsSolutionUsable()) {
     // Polishing after dropping outliers: the solution has only moved by what they pulled.
-    summary = window_->solve(config_.polish_iterations);
+    summary = window_->solve(config_.polish_iterations, h.function_tolerance);
     account(summary);
   }
   h.final_cost = summary.final_cost;

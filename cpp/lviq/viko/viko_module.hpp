@@ -87,6 +87,12 @@ struct VikoConfig {
   /// in the first steps; 1e-3 stops there (4 instead of 10 iterations per frame on campus_trot)
   /// at the same ATE over a common alignment span (docs/viko_time.md "Stopping rule").
   double function_tolerance = 1e-3;
+  /// The tolerance of a frame whose prior comes after a LIKO update that constrained the
+  /// position in every direction (processTracked's `lidar_constrained`): the filter's factor
+  /// then pins the window near its optimum and the later steps only creep, while where the
+  /// LiDAR is degenerate (a corridor's axis) the window's own convergence carries that
+  /// direction and it keeps `function_tolerance` (docs/viko_time.md "Stopping rule").
+  double function_tolerance_lidar = 3e-3;
   /// A solve also stops before a step once the step along the cost's gradient (max-norm, on the
   /// manifold) is below this. Ceres' default (1e-10) stops none of the window's solves; 300 saves
   /// 6–22 % of the iterations for up to 3 % of the ATE (docs/viko_time.md "One step per frame").
@@ -132,6 +138,7 @@ struct VikoHealth {
   int ndt_cells = 0;
   int foot_factors = 0;          ///< foot factors added for this frame (one per leg)
   int outliers_removed = 0;
+  double function_tolerance = 0.0;  ///< the window solve's (function_tolerance or function_tolerance_lidar)
   int solve_iterations = 0;
   double initial_cost = 0.0, final_cost = 0.0;
   double prior_chi2 = 0.0;
@@ -201,8 +208,11 @@ class VikoModule {
   /// superpixel labels): it may run on another thread, one call at a time and in frame order,
   /// while processTracked() handles an earlier frame (with the labels track() computed).
   TrackedFrame track(double t, const cv::Mat& left, const cv::Mat& right, const Pose& T_left_right);
+  /// `lidar_constrained`: the filter's last LiDAR update constrained the position in every
+  /// direction (the window then stops at function_tolerance_lidar).
   VikoResult processTracked(const TrackedFrame& frame, const State& prior,
-                            const StateCovariance& P_prior, const ImuOnlyPrior* imu_only = nullptr);
+                            const StateCovariance& P_prior, const ImuOnlyPrior* imu_only = nullptr,
+                            bool lidar_constrained = false);
   /// The back end alone on given tracks (tests, replays). `image` (optional, CV_8UC1) is used
   /// for the SEEDS superpixels of depth consistency; without it the superpixels are a regular
   /// grid of blocks of the same count.
@@ -220,7 +230,8 @@ class VikoModule {
  private:
   /// `labels`: the image's superpixels when known (track()), else SEEDS runs on `image` here.
   VikoResult process(double t, const StereoFrameTracks& tracks, const State& prior, const StateCovariance& P_prior,
-                     const cv::Mat& image, const cv::Mat& labels, const ImuOnlyPrior* imu_only);
+                     const cv::Mat& image, const cv::Mat& labels, const ImuOnlyPrior* imu_only,
+                     bool lidar_constrained = false);
   void dropImuBefore(double t);  ///< keeps the last sample before t
   /// The filter on the newest frame (`frame`, just added at the prior): its full prior on a
   /// window's first frame, afterwards the factor of its updates since the previous frame.

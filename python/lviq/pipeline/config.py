@@ -101,6 +101,9 @@ class VikoSection(_Section):
         None, description="features the outlier gate must remove for the polish to run")
     function_tolerance: Optional[float] = Field(None, gt=0, lt=1,
                                                 description="a solve stops when an iteration lowers the cost by less than this fraction")
+    function_tolerance_lidar: Optional[float] = Field(
+        None, gt=0, lt=1, description="function_tolerance after a LiDAR update that constrained the position in every "
+                                      "direction (where it is degenerate, function_tolerance holds)")
     gradient_tolerance: Optional[PositiveFloat] = Field(
         None, description="a solve stops before a step when the step along the gradient (max-norm) is below this")
     max_features: Optional[PositiveInt] = Field(None, description="features tracked per frame")
@@ -210,6 +213,7 @@ CORE_FIELDS = {
     ("viko", "polish_iterations"): "viko_polish_iterations",
     ("viko", "polish_min_outliers"): "viko_polish_min_outliers",
     ("viko", "function_tolerance"): "viko_function_tolerance",
+    ("viko", "function_tolerance_lidar"): "viko_function_tolerance_lidar",
     ("viko", "gradient_tolerance"): "viko_gradient_tolerance",
     ("viko", "max_features"): "viko_max_features",
     ("viko", "klt_window"): "viko_klt_window",
