@@ -48,7 +48,7 @@ struct FrameHooks {
 // estimator gives it (ImuOnlyPrior).
 SceneRun runScene(VikoConfig config, double duration, bool use_viko, bool with_lidar, double pixel_noise = 0.3,
                   double fix_sigma = 0.0, const FrameHooks& hooks = {},
-                  const StateCovariance& P0 = initialCovariance()) {
+                  const StateCovariance& P0 = initialCovariance(), bool lidar_constrained = false) {
   StereoScene scene;
   scene.pixel_noise = pixel_noise;
   const ImuNoise noise = sceneNoise();
@@ -90,7 +90,8 @@ SceneRun runScene(VikoConfig config, double duration, bool use_viko, bool with_l
       if (with_lidar) viko.addLidarPointsWorld(t, scene.lidarPoints(4000, rng));
       const ImuOnlyPrior carried{imu_only.state(), imu_only.covariance()};
       const VikoResult r = viko.processTracks(t, tracks, filter.state(), filter.covariance(), cv::Mat(),
-                                              fix_sigma > 0.0 && viko.numFrames() > 0 ? &carried : nullptr);
+                                              fix_sigma > 0.0 && viko.numFrames() > 0 ? &carried : nullptr,
+                                              lidar_constrained);
       if (hooks.after) hooks.after(k / 20, r, viko);
       if (r.in_window) imu_only.setState(r.state, r.covariance);
       if (r.updated) {
@@ -214,6 +215,44 @@ TEST(VikoModule, TheSameInputGivesTheSameResult) {
   EXPECT_EQ(a.last.R, b.last.R);
   EXPECT_EQ(a.last.v, b.last.v);
   EXPECT_EQ(a.updates, b.updates);
+}
+
+// After a LiDAR update that constrained the position in every direction (the estimator's
+// lidar_constrained) a window with a marginalisation prior stops at function_tolerance_lidar;
+// a starting window, or any window without that flag, at function_tolerance.
+TEST(VikoModule, AFrameAfterAFullLidarFixStopsAtTheLidarTolerance) {
+  VikoConfig config;
+  config.function_tolerance = 1e-12;      // every solve to its iteration cap
+  config.function_tolerance_lidar = 0.5;  // a solve stops after its first step
+  struct Frame {
+    double tolerance;
+    int iterations;
+  };
+  auto run = [&](bool lidar_constrained) {
+    std::vector<Frame> frames;
+    FrameHooks hooks;
+    hooks.after = [&](int, const VikoResult& r, const VikoModule&) {
+      if (r.updated) frames.push_back({r.health.function_tolerance, r.health.solve_iterations});
+    };
+    runScene(config, 2.5, true, false, 0.3, 0.0, hooks, initialCovariance(), lidar_constrained);
+    return frames;
+  };
+  const std::vector<Frame> plain = run(false), fixed = run(true);
+  ASSERT_GT(plain.size(), 15u);
+  ASSERT_EQ(plain.size(), fixed.size());
+  for (const Frame& f : plain) EXPECT_EQ(f.tolerance, 1e-12);
+  // The window keeps every second frame as a keyframe: its first marginalisation, and so its
+  // prior, comes once it is full; until then the tight tolerance holds.
+  EXPECT_EQ(fixed.front().tolerance, 1e-12);
+  EXPECT_EQ(fixed.back().tolerance, 0.5);
+  int loose = 0, fewer = 0;
+  for (size_t i = 0; i < fixed.size(); ++i) {
+    if (fixed[i].tolerance != 0.5) continue;
+    ++loose;
+    fewer += fixed[i].iterations < plain[i].iterations;
+  }
+  EXPECT_GT(loose, static_cast<int>(fixed.size()) / 2);
+  EXPECT_GT(fewer, loose / 2);  // the loose tolerance stops the solves sooner
 }
 
 // The outlier gate (max_reprojection_error) after the solve: one observation moved 25 px off its

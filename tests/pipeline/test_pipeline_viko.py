@@ -61,6 +61,21 @@ def test_depth_consistency_factors_are_added_in_full(runs):
     assert all(e.health["ndt_cells"] > 0 for e in viko[5:])
 
 
+def test_the_window_stops_sooner_after_a_lidar_fix_in_every_direction(runs, recording):
+    """viko.function_tolerance_lidar on frames after a LIKO update with no degenerate direction
+    (and once the window has a prior); function_tolerance otherwise, always without LiDAR."""
+    def tolerances(result):
+        return [e.health["solve_function_tolerance"] for e in result.estimates if e.health.get("viko_updated") == 1]
+
+    assert set(tolerances(runs["vio"])) == {1e-3}
+    scans = [e for e in runs["full"].estimates if "degenerate_dims" in e.health]
+    assert scans and all(e.health["degenerate_dims"] == 0 for e in scans[5:])  # smoke: open ground, walls
+    full = tolerances(runs["full"])
+    assert full[0] == 1e-3 and full.count(3e-3) > 0.8 * len(full), sorted(set(full))
+    same = _run(recording, "full", **{"viko.function_tolerance_lidar": 1e-3, "pipeline.max_seconds": 4.0})
+    assert set(tolerances(same)) == {1e-3}  # the setting reaches the core
+
+
 def test_same_input_gives_the_same_trajectory(runs, recording):
     again = _run(recording, "vio")
     a, b = runs["vio"].trajectory, again.trajectory

@@ -192,8 +192,8 @@ VikoResult VikoModule::processFrame(double t, const cv::Mat& left, const cv::Mat
 
 VikoResult VikoModule::processTracks(double t, const StereoFrameTracks& tracks, const State& prior,
                                      const StateCovariance& P_prior, const cv::Mat& image,
-                                     const ImuOnlyPrior* imu_only) {
-  VikoResult r = process(t, tracks, prior, P_prior, image, cv::Mat(), imu_only);
+                                     const ImuOnlyPrior* imu_only, bool lidar_constrained) {
+  VikoResult r = process(t, tracks, prior, P_prior, image, cv::Mat(), imu_only, lidar_constrained);
   dropImuBefore(t);
   return r;
 }

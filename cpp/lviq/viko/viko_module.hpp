@@ -218,7 +218,7 @@ class VikoModule {
   /// grid of blocks of the same count.
   VikoResult processTracks(double t, const StereoFrameTracks& tracks, const State& prior,
                            const StateCovariance& P_prior, const cv::Mat& image = cv::Mat(),
-                           const ImuOnlyPrior* imu_only = nullptr);
+                           const ImuOnlyPrior* imu_only = nullptr, bool lidar_constrained = false);
 
   /// Drops the window (the next frame starts a new one).
   void reset();
