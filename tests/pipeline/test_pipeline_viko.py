@@ -76,6 +76,31 @@ def test_the_window_stops_sooner_after_a_lidar_fix_in_every_direction(runs, reco
     assert set(tolerances(same)) == {1e-3}  # the setting reaches the core
 
 
+def test_after_the_lidar_stops_the_window_converges_as_without_it(recording):
+    """A LIKO update speaks for the frames of the next 0.3 s only: once the scans stop, vision
+    carries the estimate and the window goes back to viko.function_tolerance."""
+    import lviq.datasets as ds
+    from lviq.datasets import LidarScan
+
+    cfg, _ = build_config(recording, mode="full", overrides=["pipeline.max_seconds=8"])
+    pipe = Pipeline(cfg)
+    with ds.open(recording, preset=cfg.preset, topics={"ground_truth": None}) as rec:
+        first = None
+        for m in rec:
+            first = m.t if first is None else first
+            if m.t - first > 8.0:
+                break
+            if isinstance(m, LidarScan) and m.t - first > 5.0:
+                continue  # the LiDAR stops at 5 s
+            pipe.process(m)
+    pipe.finish()
+    last_scan = max(e.t for e in pipe.estimates if "degenerate_dims" in e.health)
+    frames = [(e.t, e.health["solve_function_tolerance"]) for e in pipe.estimates if e.health.get("viko_updated") == 1]
+    assert any(tol == 3e-3 for t, tol in frames if t < last_scan)
+    late = [tol for t, tol in frames if t > last_scan + 0.3]
+    assert len(late) > 20 and set(late) == {1e-3}
+
+
 def test_same_input_gives_the_same_trajectory(runs, recording):
     again = _run(recording, "vio")
     a, b = runs["vio"].trajectory, again.trajectory

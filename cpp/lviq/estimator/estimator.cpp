@@ -303,7 +303,7 @@ void Estimator::handleScan(const QueuedScan& scan) {
   const LikoResult r = liko_.update(prior, propagator_.covariance(), pre.cloud.points, &map_, legs);
   propagator_.setState(r.state, r.covariance);
   propagator_.resetHistory();
-  lidar_constrained_ = r.lidar_used && r.degenerate_dims == 0;
+  lidar_constrained_time_ = r.lidar_used && r.degenerate_dims == 0 ? scan.t_end : -1e300;
   addTiming("liko_update", msSince(start));
 
   start = Clock::now();

@@ -152,9 +152,10 @@ class Estimator {
   std::map<std::string, std::vector<double>> timings_;
   EstimatorCounters counters_;
   std::vector<Vec3> last_scan_world_;
-  /// The last LIKO update constrained the position in every direction (VIKO's next frames stop
-  /// at viko.function_tolerance_lidar); false before any and in modes without LiDAR.
-  bool lidar_constrained_ = false;
+  /// End time of the last scan whose LIKO update constrained the position in every direction
+  /// (VIKO's frames shortly after it stop at viko.function_tolerance_lidar); never before one, and
+  /// not in modes without LiDAR.
+  double lidar_constrained_time_ = -1e300;
   /// Runs the front end of each frame given, in order; there with viko_ only (declared last:
   /// its jobs use viko_, so it stops first).
   std::unique_ptr<BackgroundWorker> front_end_worker_;

@@ -6,6 +6,14 @@
 #include "lviq/estimator/estimator.hpp"
 
 namespace lviq {
+namespace {
+
+// How long a LIKO update that constrained the position in every direction speaks for the frames
+// after it: three scans of a 10 Hz LiDAR. A LiDAR that stops, or scans dropped, leave the frames
+// after that to vision, which then converges to viko.function_tolerance again.
+constexpr double kLidarConstraintSeconds = 0.3;
+
+}  // namespace
 
 void Estimator::handleStereo(const QueuedFrame& frame) {
   if (!propagator_.initialized()) {
@@ -27,7 +35,7 @@ void Estimator::handleStereo(const QueuedFrame& frame) {
   // The frame's superpixel labels came with its tracks: the image is not needed here.
   const VikoResult r =
       viko_->processTracked(tracked, propagator_.state(), propagator_.covariance(), imu_only ? &*imu_only : nullptr,
-                            lidar_constrained_);
+                            frame.t - lidar_constrained_time_ <= kLidarConstraintSeconds);
   if (r.updated) {
     propagator_.setStateKeepingHistory(r.state, r.covariance);
     ++counters_.viko_updates;
