@@ -24,6 +24,8 @@ def test_two_settings_alternate_and_each_gets_its_split(smoke_dir, capsys):
     shares = [tuple(map(float, m)) for m in
               re.findall(r"on a CPU ([\d.]+) % of the wall time, runnable but waiting ([\d.]+) %, blocked ([\d.]+) %", out)]
     assert len(shares) == 2 and all(abs(sum(s) - 100.0) < 1.0 and s[0] > 20.0 for s in shares)
+    slices = [tuple(map(float, m)) for m in re.findall(r"time slices: (\d+) per recording s, ([\d.]+) ms on a CPU each", out)]
+    assert len(slices) == 2 and all(n > 0 and ms > 0 for n, ms in slices)
     for name in (threads.CALLER, "lviq-front-end", "lviq-map-refit", threads.ENDED):
         assert out.count(name) == 2, name
     digests = re.findall(r"trajectory sha256 (\w+)", out)

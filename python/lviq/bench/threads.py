@@ -131,6 +131,9 @@ def summary_lines(label: str, runs: List[ThreadRun]) -> List[str]:
              f"({min(r.stretch for r in runs):.3f}-{max(r.stretch for r in runs):.3f})",
              f"  caller's thread: on a CPU {share(lambda r: r.caller_on_cpu):.1f} % of the wall time, runnable but "
              f"waiting {share(lambda r: r.caller_runnable):.1f} %, blocked {share(lambda r: r.caller_blocked):.1f} %",
+             # How often it was put on a CPU (woken from a wait or preempted), and for how long on average.
+             f"  caller's time slices: {per_s(lambda r: r.caller_slices):.0f} per recording s, "
+             f"{_median([1e3 * r.caller_on_cpu / max(r.caller_slices, 1) for r in runs]):.2f} ms on a CPU each",
              f"  CPU per recording s: process {per_s(lambda r: r.process_cpu):.3f}"]
     names = sorted({n for r in runs for n in r.threads}, key=lambda n: -_median([r.threads.get(n, 0.0) for r in runs]))
     for name in names:
