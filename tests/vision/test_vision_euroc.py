@@ -30,26 +30,11 @@ def euroc():
 
 
 def rectifier(rig):
-    """cv2.stereoRectify on the calibration; returns pixels -> undistorted-rectified pixels."""
-    cv2 = pytest.importorskip("cv2")
+    """pixels -> undistorted-rectified pixels (cv2.stereoRectify on the calibration)."""
+    pytest.importorskip("cv2")
+    from lviq.bench.stereo_matches import rectifier as bench_rectifier
 
-    def K(cam):
-        fx, fy, cx, cy = cam.intrinsics
-        return np.array([[fx, 0, cx], [0, fy, cy], [0, 0, 1.0]])
-
-    T_right_left = np.linalg.inv(rig.T_left_right)
-    K1, K2 = K(rig.left), K(rig.right)
-    D1, D2 = np.array(rig.left.distortion), np.array(rig.right.distortion)
-    size = (rig.left.width, rig.left.height)
-    R1, R2, P1, P2 = cv2.stereoRectify(K1, D1, K2, D2, size, T_right_left[:3, :3].copy(),
-                                       T_right_left[:3, 3].reshape(3, 1).copy())[:4]
-    criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 100, 1e-12)
-
-    def rectify(px, right):
-        Kc, Dc, Rc, Pc = (K2, D2, R2, P2) if right else (K1, D1, R1, P1)
-        return cv2.undistortPoints(px.reshape(-1, 1, 2), Kc, Dc, None, Rc, Pc, criteria).reshape(-1, 2)
-
-    return rectify
+    return bench_rectifier(rig)
 
 
 def test_corners_spread_over_the_image(euroc):
