@@ -23,18 +23,22 @@ from typing import List
 import numpy as np
 import yaml
 
-VELOCITY = slice(6, 9)  # StateIndex.V in the error state
 GT_HALF_SPAN_S = 0.05
 
 
 def rotation_angle_mdeg(R: np.ndarray) -> float:
-    return float(np.rad2deg(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0))) * 1e3)
+    from lviq.geometry import so3
+
+    return float(np.rad2deg(np.linalg.norm(so3.log(R))) * 1e3)
 
 
 def trace(recording_dir: Path, mode: str, every: float, overrides=()) -> List[dict]:
     import lviq.datasets as ds
     from lviq.bench.child_run import mode_pipeline
+    from lviq.state import StateIndex
     from lviq.trajectory import read_tum
+
+    velocity = slice(StateIndex.V, StateIndex.V + 3)
 
     cameras = yaml.safe_load((recording_dir / "calibration.yaml").read_text())["cameras"]
     T0, T1 = (np.array(cameras[c]["T_imu_cam"]) for c in ("cam0", "cam1"))
@@ -61,7 +65,7 @@ def trace(recording_dir: Path, mode: str, every: float, overrides=()) -> List[di
             s = pipe.estimator.state()
             T = s["T_imu_cam0"]
             error = s["velocity"] - gt_velocity(s["t"])
-            sigma = np.sqrt(np.diag(s["covariance"][VELOCITY, VELOCITY]))
+            sigma = np.sqrt(np.diag(s["covariance"][velocity, velocity]))
             rows.append({"t": s["t"], "extrinsic_mm": (T[:3, 3] - T0[:3, 3]) * 1e3,
                          "extrinsic_mdeg": rotation_angle_mdeg(T0[:3, :3].T @ T[:3, :3]),
                          "baseline_permil": 1e3 * (np.linalg.norm((np.linalg.inv(T) @ s["T_imu_cam1"])[:3, 3]) / baseline0 - 1),
