@@ -6,6 +6,7 @@ import yaml
 
 from lviq.sim import Plan
 from lviq.sim.camera import StereoCamera, light_level, render_fovy_deg
+from lviq.sim.robot import NOMINAL_Q
 from lviq.sim.scene import Scene
 
 from sim_helpers import read_topics, stamp_ns
@@ -47,7 +48,7 @@ def test_disparity_matches_rendered_depth(smoke_dir):
     scene = Scene.build(sc, plan.rig, plan.path.xy, render_fovy_deg(sc.cameras, plan.rig))
     cam = StereoCamera(scene, sc.cameras, sc.lighting, plan.rig, sc.seed, noise=False)
     t = (t_ns - int(round(sc.t0 * 1e9))) * 1e-9
-    depth = cam.render_depth(plan.body.transforms(t), np.tile([0.0, 0.85, -1.65], 4))
+    depth = cam.render_depth(plan.body.transforms(t), NOMINAL_Q)
     cam.close()
     depth_r = cv2.remap(depth.astype(np.float32), *m0, cv2.INTER_NEAREST)
     baseline = -P2[0, 3] / P2[0, 0]

@@ -85,6 +85,7 @@ def rendered_depth_bias(recording_dir: Path, t_from: float, t_to: float, windows
     import lviq.datasets as ds
     from lviq.sim import Plan
     from lviq.sim.camera import StereoCamera, render_fovy_deg
+    from lviq.sim.robot import NOMINAL_Q
     from lviq.sim.scene import Scene
 
     plan = Plan.from_scenario(recording_dir / "scenario.yaml")
@@ -96,9 +97,9 @@ def rendered_depth_bias(recording_dir: Path, t_from: float, t_to: float, windows
         raise ValueError(f"no stereo frame between {t_from} and {t_to} s")
     scene = Scene.build(sc, plan.rig, plan.path.xy, render_fovy_deg(sc.cameras, plan.rig))
     camera = StereoCamera(scene, sc.cameras, sc.lighting, plan.rig, sc.seed, noise=False)
-    standing = np.tile([0.0, 0.85, -1.65], 4)  # the legs do not reach into the cameras' view
     try:
-        depths = {k: camera.render_depth(plan.body.transforms(f.t - sc.t0), standing)
+        # the legs at their standing posture: they do not reach into the cameras' view
+        depths = {k: camera.render_depth(plan.body.transforms(f.t - sc.t0), NOMINAL_Q)
                   for k, f in enumerate(frames) if k % every == every // 2}
     finally:
         camera.close()
