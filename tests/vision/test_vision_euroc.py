@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from lviq import vision
+from lviq.bench.stereo_matches import rectifier  # opencv is a core dependency
 
 DATA = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "euroc_v101_micro"
 
@@ -27,14 +28,6 @@ def euroc():
     tracker = vision.StereoFeatureTracker(rig.left, rig.right, rig.T_left_right)
     tracks = [tracker.track(f.t, f.left, f.right) for f in frames]
     return frames, rig, tracks
-
-
-def rectifier(rig):
-    """pixels -> undistorted-rectified pixels (cv2.stereoRectify on the calibration)."""
-    pytest.importorskip("cv2")
-    from lviq.bench.stereo_matches import rectifier as bench_rectifier
-
-    return bench_rectifier(rig)
 
 
 def test_corners_spread_over_the_image(euroc):
