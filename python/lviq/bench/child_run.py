@@ -160,12 +160,11 @@ def run_mode_from_memory(recording_dir, mode: str, max_seconds: Optional[float] 
     wall_seconds and cpu_seconds count the feeding only."""
     import time
 
-    import lviq.datasets as ds
     from lviq.pipeline.pipeline import RecordingTimeLimit
     from lviq.pipeline.result import RunResult
 
     recording, pipe = mode_pipeline(recording_dir, mode, max_seconds, overrides)
-    opened = ds.open(recording, preset=pipe.config.preset, topics=pipe.unused_topics() | {"ground_truth": None})
+    opened = pipe.open_recording(recording, ground_truth=False)
     messages, window, limit = opened.messages(), [], RecordingTimeLimit(max_seconds)
     wall = cpu = 0.0
 

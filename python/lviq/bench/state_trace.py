@@ -33,7 +33,6 @@ def rotation_angle_mdeg(R: np.ndarray) -> float:
 
 
 def trace(recording_dir: Path, mode: str, every: float, overrides=()) -> List[dict]:
-    import lviq.datasets as ds
     from lviq.bench.child_run import mode_pipeline
     from lviq.state import StateIndex
     from lviq.trajectory import read_tum
@@ -52,7 +51,7 @@ def trace(recording_dir: Path, mode: str, every: float, overrides=()) -> List[di
 
     recording, pipe = mode_pipeline(recording_dir, mode, None, tuple(overrides))
     rows, next_t = [], None
-    with ds.open(recording, preset=pipe.config.preset, topics=pipe.unused_topics() | {"ground_truth": None}) as rec:
+    with pipe.open_recording(recording, ground_truth=False) as rec:
         for m in rec.messages():
             pipe.process(m)
             if not pipe.estimator.initialized:

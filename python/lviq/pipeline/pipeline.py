@@ -202,12 +202,9 @@ class Pipeline:
         end, or to `config.pipeline.max_seconds`, or to Ctrl-C; the result keeps all it got. With
         `config.pipeline.playback_rate` the measurements are fed at that multiple of the recording's
         speed (`Playback`). `ground_truth=False` does not read the recording's ground-truth topic (known otherwise)."""
-        import lviq.datasets as ds
-
         opened = None
         if isinstance(recording, (str, Path)):
-            topics = self.unused_topics() | ({} if ground_truth else {"ground_truth": None})
-            opened = recording = ds.open(recording, preset=self.config.preset, topics=topics)
+            opened = recording = self.open_recording(recording, ground_truth)
         stream = Prefetch(recording.messages(progress=progress))
         limit = RecordingTimeLimit(self.config.pipeline.max_seconds)
         playback = Playback(self.config.pipeline.playback_rate)
@@ -231,6 +228,15 @@ class Pipeline:
             stopped_by = "interrupted (Ctrl-C)"
         return RunResult.collect(self, recording.report, time.perf_counter() - wall0, stopped_by,
                                  getattr(recording, "duration", None), playback.summary())
+
+    def open_recording(self, path, ground_truth: bool = True):
+        """The recording at `path` opened with lviq.datasets as `run` reads it: this config's
+        preset, the sensors this mode does not use switched off (and the ground-truth topic with
+        `ground_truth=False`)."""
+        import lviq.datasets as ds
+
+        topics = self.unused_topics() | ({} if ground_truth else {"ground_truth": None})
+        return ds.open(path, preset=self.config.preset, topics=topics)
 
     def unused_topics(self) -> dict:
         """lviq.datasets role overrides that switch off the sensors this mode does not use."""
