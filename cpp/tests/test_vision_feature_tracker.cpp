@@ -117,6 +117,21 @@ TEST(VisionFeatureTracker, MatchesTheRightImageAtTheDisparity) {
   EXPECT_GE(matched, static_cast<int>(0.85 * f.size()));
 }
 
+TEST(VisionFeatureTracker, RejectsStereoMatchesBehindTheRig) {
+  // The right image shifted the wrong way: every flow lies on its epipolar line (rows), but at a
+  // negative disparity, which no point in front of both cameras gives.
+  StereoFeatureTracker tracker(pinhole(), pinhole(), rig(), geometric());
+  const cv::Mat left = texturedImage(640, 480, 3);
+  const StereoFrameTracks& f = tracker.track(0.0, left, shifted(left, 12.0, 0.0));
+  ASSERT_GT(f.size(), 100u);
+  for (size_t i = 0; i < f.size(); ++i) EXPECT_EQ(f.has_right[i], 0) << "feature " << i;
+  // The same images from a rig with the right camera on the left: in front, so matched (KLT
+  // itself finds these flows).
+  StereoFeatureTracker mirrored(pinhole(), pinhole(), rig().inverse(), geometric());
+  const StereoFrameTracks& g = mirrored.track(0.0, left, shifted(left, 12.0, 0.0));
+  EXPECT_GE(std::count(g.has_right.begin(), g.has_right.end(), 1), static_cast<long>(0.85 * g.size()));
+}
+
 TEST(VisionFeatureTracker, EqualisationMatchesCamerasOfDifferentExposure) {
   const cv::Mat left = texturedImage(640, 480, 7);
   cv::Mat right;
@@ -325,6 +340,9 @@ TEST(VisionFeatureTracker, RejectsInvalidOptions) {
   EXPECT_THROW(StereoFeatureTracker(pinhole(), pinhole(), rig(), o), std::invalid_argument);
   o = FeatureTrackerOptions();
   o.window_size = 2;
+  EXPECT_THROW(StereoFeatureTracker(pinhole(), pinhole(), rig(), o), std::invalid_argument);
+  o = FeatureTrackerOptions();
+  o.stereo_min_depth = -1.0;
   EXPECT_THROW(StereoFeatureTracker(pinhole(), pinhole(), rig(), o), std::invalid_argument);
 }
 

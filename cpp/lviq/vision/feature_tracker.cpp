@@ -82,13 +82,16 @@ void StereoFeatureTracker::Features::clear() { keep(std::vector<uint8_t>(points.
 
 StereoFeatureTracker::StereoFeatureTracker(PinholeRadtanCamera left, PinholeRadtanCamera right,
                                            const Eigen::Isometry3d& T_left_right, FeatureTrackerOptions options)
-    : left_camera_(std::move(left)), right_camera_(std::move(right)),
+    : left_camera_(std::move(left)), right_camera_(std::move(right)), T_left_right_(T_left_right),
       essential_(so3::hat(T_left_right.translation()) * T_left_right.linear()), options_(options) {
   if (options_.max_features <= 0 || options_.min_distance < 0 || options_.window_size < 3 ||
       options_.pyramid_max_level < 0 || options_.grid_cols < 1 || options_.grid_rows < 1 ||
-      options_.klt_max_iterations < 1 || !(options_.klt_epsilon >= 0.0)) {
+      options_.klt_max_iterations < 1 || !(options_.klt_epsilon >= 0.0) || !(options_.stereo_min_depth >= 0.0)) {
     throw std::invalid_argument("feature tracker: invalid options");
   }
+  in_front_.min_depth = options_.stereo_min_depth;
+  in_front_.max_depth = std::numeric_limits<double>::infinity();
+  in_front_.min_ray_angle = 0.0;  // far points (tiny positive disparity) are matches too
 }
 
 void StereoFeatureTracker::reset() {
@@ -235,6 +238,7 @@ void StereoFeatureTracker::matchRight(const std::vector<cv::Mat>& left_pyramid, 
       const Vec2 l = left_camera_.undistort(Vec2(from[k].x, from[k].y));
       const Vec2 r = right_camera_.undistort(Vec2(moved[k].x, moved[k].y));
       if (epipolarDistance(l, r) > options_.stereo_epipolar_threshold) continue;
+      if (!triangulateStereo(T_left_right_, l, r, in_front_)) continue;
       right_points_[i] = moved[k];
       right_ok_[i] = 1;
     }

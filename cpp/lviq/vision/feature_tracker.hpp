@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "lviq/vision/camera_model.hpp"
+#include "lviq/vision/triangulation.hpp"
 
 namespace lviq {
 
@@ -32,6 +33,10 @@ struct FeatureTrackerOptions {
   double ransac_confidence = 0.99;
   /// px: a left-right match must lie this close to the epipolar line of the calibration.
   double stereo_epipolar_threshold = 1.0;
+  /// m: a left-right match must triangulate at least this far in front of both cameras. The
+  /// epipolar distance cannot tell on which side of the left point a match lies along the line,
+  /// so without this a match of non-positive disparity (a repeated texture matched across) passes.
+  double stereo_min_depth = 0.05;
   double keyframe_parallax = 10.0;  ///< px: mean parallax to the last keyframe making a keyframe
   int keyframe_min_tracks = 50;     ///< fewer features tracked from the last frame make a keyframe
 };
@@ -92,7 +97,9 @@ class StereoFeatureTracker {
   double epipolarDistance(const Vec2& left_normalized, const Vec2& right_normalized) const;
 
   PinholeRadtanCamera left_camera_, right_camera_;
+  Eigen::Isometry3d T_left_right_;
   Eigen::Matrix3d essential_;  // x_lᵀ E x_r = 0
+  TriangulationOptions in_front_;  // stereo_min_depth, no far limit: what a match must satisfy
   FeatureTrackerOptions options_;
   // Image buffers kept from frame to frame: OpenCV writes into a buffer of the right size
   // instead of allocating one, and a fresh allocation of this size is fresh pages from the
