@@ -106,6 +106,7 @@ void bindTracker(py::module_& vision) {
       .def_readwrite("ransac_threshold", &FeatureTrackerOptions::ransac_threshold)
       .def_readwrite("ransac_confidence", &FeatureTrackerOptions::ransac_confidence)
       .def_readwrite("stereo_epipolar_threshold", &FeatureTrackerOptions::stereo_epipolar_threshold)
+      .def_readwrite("stereo_min_depth", &FeatureTrackerOptions::stereo_min_depth)
       .def_readwrite("keyframe_parallax", &FeatureTrackerOptions::keyframe_parallax)
       .def_readwrite("keyframe_min_tracks", &FeatureTrackerOptions::keyframe_min_tracks);
 

@@ -104,6 +104,22 @@ def test_tracker_input_errors_are_value_errors():
         tracker.track(0.0, np.zeros((400, 640), np.uint8))
     # Non-contiguous views are accepted (copied).
     tracker.track(0.0, textured(640, 960)[::2])
+    options = vision.FeatureTrackerOptions()
+    assert options.stereo_min_depth == pytest.approx(0.05)
+    options.stereo_min_depth = -1.0
+    with pytest.raises(ValueError, match="invalid options"):
+        vision.StereoFeatureTracker(cam, cam, rig(), options)
+
+
+def test_tracker_rejects_stereo_matches_behind_the_rig():
+    # The right image shifted the wrong way (negative disparity): each flow lies on its row, the
+    # epipolar line, but only a point behind the cameras gives it.
+    cam = vision.Camera(640, 480, 400.0, 400.0, 320.0, 240.0, [0, 0, 0, 0])
+    options = vision.FeatureTrackerOptions()
+    options.equalize = False
+    img = textured()
+    tracks = vision.StereoFeatureTracker(cam, cam, rig(), options).track(0.0, img, np.roll(img, 8, axis=1))
+    assert len(tracks["ids"]) > 100 and not tracks["has_right"].any()
 
 
 def test_superpixel_grouping_gives_plane_cells():
