@@ -181,6 +181,75 @@ TEST(SlidingWindow, AGradientToleranceAboveTheGradientStopsBeforeTheFirstStep) {
   }
 }
 
+// The window's estimates as stored, every frame's pose and speed-bias (bit for bit comparisons).
+std::vector<double> windowState(const SlidingWindow& w) {
+  std::vector<double> x;
+  for (int k = 0; k < w.numFrames(); ++k) {
+    x.insert(x.end(), w.frame(k).pose.begin(), w.frame(k).pose.end());
+    x.insert(x.end(), w.frame(k).speed_bias.begin(), w.frame(k).speed_bias.end());
+  }
+  return x;
+}
+
+// What the model mispredicted of an accepted step, over the cost after it (Ceres reports the
+// decrease d and ρ = d / m).
+double modelErrorOverCost(const ceres::IterationSummary& s) {
+  return std::abs(s.cost_change * (1.0 - 1.0 / s.relative_decrease)) / s.cost;
+}
+
+// model_error_tolerance: where Ceres' own rule computes a step only to discard it (its decrease
+// below function_tolerance), a bound the last accepted step's model error meets stops the solve
+// right after that step instead: the same estimate bit for bit, one linear solve and one cost
+// evaluation fewer.
+TEST(SlidingWindow, StoppingWhenTheModelPredictedTheStepSkipsTheStepCeresWouldDiscard) {
+  const AnalyticTrajectory traj;
+  SlidingWindowConfig config = testConfig(5, ceres::DENSE_SCHUR);
+  config.function_tolerance = 1e-3;
+  SlidingWindow ceres_rule(config);
+  addAnchoredFrames(ceres_rule, traj, 5, 0.2);
+  const ceres::Solver::Summary a = ceres_rule.solve();
+  ASSERT_EQ(a.termination_type, ceres::CONVERGENCE) << a.FullReport();  // by function_tolerance
+  const size_t last = a.iterations.size() - 1;
+  ASSERT_GE(last, 1u) << a.FullReport();
+  // A bound just above the last accepted step's model error and below every earlier one's.
+  const double bound = 1.01 * modelErrorOverCost(a.iterations[last]);
+  for (size_t k = 1; k < last; ++k) ASSERT_GT(modelErrorOverCost(a.iterations[k]), bound) << k;
+
+  config.model_error_tolerance = bound / config.function_tolerance;
+  SlidingWindow early(config);
+  addAnchoredFrames(early, traj, 5, 0.2);
+  const ceres::Solver::Summary b = early.solve();
+  EXPECT_EQ(b.termination_type, ceres::USER_SUCCESS) << b.FullReport();
+  EXPECT_TRUE(b.IsSolutionUsable());
+  EXPECT_EQ(b.iterations.size(), a.iterations.size());
+  EXPECT_EQ(b.num_linear_solves, a.num_linear_solves - 1);
+  EXPECT_EQ(b.num_residual_evaluations, a.num_residual_evaluations - 1);
+  EXPECT_EQ(windowState(early), windowState(ceres_rule));
+}
+
+// A bound no step can miss stops the solve after its first step: the estimate of a solve
+// capped at one iteration, bit for bit; 0 leaves Ceres' rule alone.
+TEST(SlidingWindow, ALargeModelErrorToleranceStopsAfterTheFirstStep) {
+  const AnalyticTrajectory traj;
+  SlidingWindowConfig config = testConfig(5, ceres::DENSE_SCHUR);
+  config.model_error_tolerance = 1e12;
+  SlidingWindow early(config);
+  addAnchoredFrames(early, traj, 5, 0.2);
+  const ceres::Solver::Summary b = early.solve();
+  EXPECT_EQ(b.termination_type, ceres::USER_SUCCESS) << b.FullReport();
+  EXPECT_EQ(b.iterations.size(), 2u);
+
+  config.model_error_tolerance = 0.0;
+  SlidingWindow one_step(config), ceres_rule(config);
+  addAnchoredFrames(one_step, traj, 5, 0.2);
+  addAnchoredFrames(ceres_rule, traj, 5, 0.2);
+  EXPECT_EQ(one_step.solve(1).iterations.size(), 2u);
+  EXPECT_EQ(windowState(early), windowState(one_step));
+  const ceres::Solver::Summary a = ceres_rule.solve();
+  EXPECT_NE(a.termination_type, ceres::USER_SUCCESS);
+  EXPECT_GT(a.iterations.size(), 2u) << a.FullReport();
+}
+
 Eigen::VectorXd residualOf(const ComposedFactor& f) {
   const std::vector<const double*> blocks(f.stored.begin(), f.stored.end());
   Eigen::VectorXd r(f.cost->num_residuals());

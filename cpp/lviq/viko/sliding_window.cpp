@@ -1,6 +1,7 @@
 #include "lviq/viko/sliding_window.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <set>
 #include <stdexcept>
 
@@ -198,6 +199,26 @@ std::vector<long> SlidingWindow::featuresAnchoredIn(long frame) const {
   return ids;
 }
 
+namespace {
+
+// Stops a solve after an accepted step whose actual decrease d the model predicted to within
+// `bound` of the cost after it (SlidingWindowConfig::model_error_tolerance). Ceres reports d and
+// ρ = d / m, m the model's predicted decrease, so the model's error is |d − m| = |d (1 − 1/ρ)|.
+class StopWhenTheModelPredictsTheStep final : public ceres::IterationCallback {
+ public:
+  explicit StopWhenTheModelPredictsTheStep(double bound) : bound_(bound) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    if (s.iteration == 0 || !s.step_is_successful || !(s.relative_decrease > 0.0)) return ceres::SOLVER_CONTINUE;
+    const double model_error = std::abs(s.cost_change * (1.0 - 1.0 / s.relative_decrease));
+    return model_error < bound_ * s.cost ? ceres::SOLVER_TERMINATE_SUCCESSFULLY : ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  double bound_;
+};
+
+}  // namespace
+
 ceres::Solver::Summary SlidingWindow::solve(int max_iterations, double function_tolerance) {
   ceres::Problem::Options problem_options;
   problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -252,6 +273,8 @@ ceres::Solver::Summary SlidingWindow::solve(int max_iterations, double function_
     for (auto& [block, e] : externals_) ordering->AddElementToGroup(block, group++);
     options.linear_solver_ordering = ordering;
   }
+  StopWhenTheModelPredictsTheStep stop(config_.model_error_tolerance * options.function_tolerance);
+  if (config_.model_error_tolerance > 0.0) options.callbacks.push_back(&stop);
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
   return summary;

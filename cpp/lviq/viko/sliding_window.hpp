@@ -36,6 +36,14 @@ struct SlidingWindowConfig {
   double function_tolerance = 1e-6;     ///< Ceres': stop when the cost's relative decrease is below this
   /// Ceres': stop before a step when the step along the gradient, max|x - x ⊞ (-g)|, is below this
   double gradient_tolerance = 1e-10;
+  /// A solve that ends by function_tolerance computes one more step (a linear solve and an
+  /// evaluation of the cost) only to find its decrease below the tolerance and discard it. With
+  /// this > 0 a solve stops instead after an accepted step whose decrease the quadratic model
+  /// predicted to within this × function_tolerance × the cost: by Gauss-Newton's reasoning
+  /// what the model missed over that step is about what the next step can still take; not so
+  /// where damped steps creep along a weakly observed direction, which it then leaves short.
+  /// 0: off, Ceres' rule alone (docs/viko_time.md "The step Ceres computes to discard it").
+  double model_error_tolerance = 0.0;
   ceres::LinearSolverType linear_solver = ceres::DENSE_SCHUR;
   /// Inverse depths kept in one block of memory; while every feature fits, a Schur solver is
   /// given its elimination order (see solve()) instead of working it out on every solve.
