@@ -82,6 +82,7 @@ void bindVikoModule(py::module_& m) {
       .def_readwrite("function_tolerance", &VikoConfig::function_tolerance)
       .def_readwrite("function_tolerance_lidar", &VikoConfig::function_tolerance_lidar)
       .def_readwrite("gradient_tolerance", &VikoConfig::gradient_tolerance)
+      .def_readwrite("model_error_tolerance", &VikoConfig::model_error_tolerance)
       .def_readwrite("min_constraining", &VikoConfig::min_constraining)
       .def_readwrite("dark_mean_intensity", &VikoConfig::dark_mean_intensity)
       .def_readwrite("min_mean_intensity", &VikoConfig::min_mean_intensity)

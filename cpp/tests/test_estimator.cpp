@@ -126,6 +126,10 @@ TEST(Estimator, NonPositiveVikoGradientToleranceIsRefused) {
   expectVikoSettingRange(&VikoConfig::gradient_tolerance, {0.0, -1.0, std::nan("")}, 100.0);
 }
 
+TEST(Estimator, NegativeVikoModelErrorToleranceIsRefused) {
+  expectVikoSettingRange(&VikoConfig::model_error_tolerance, {-1.0, std::nan("")}, 0.0);
+}
+
 TEST(Estimator, NegativeVikoMinMeanIntensityIsRefused) {
   expectVikoSettingRange(&VikoConfig::min_mean_intensity, {-1.0, std::nan("")}, 0.0);
 }

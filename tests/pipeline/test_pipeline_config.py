@@ -116,6 +116,7 @@ def test_bad_set_keys_say_what_exists(item, words):
     ({"overrides": ["imu.noise_inflation=0.5"]}, ["imu.noise_inflation", "greater than or equal to 1"]),
     ({"overrides": ["viko.function_tolerance=1.5"]}, ["viko.function_tolerance", "less than 1"]),
     ({"overrides": ["viko.gradient_tolerance=0"]}, ["viko.gradient_tolerance", "greater than 0"]),
+    ({"overrides": ["viko.model_error_tolerance=-1"]}, ["viko.model_error_tolerance", "greater than or equal to 0"]),
     ({"overrides": ["viko.min_mean_intensity=-1"]}, ["viko.min_mean_intensity", "greater than or equal to 0"]),
     ({"overrides": ["viko.polish_iterations=-1"]}, ["viko.polish_iterations", "greater than or equal to 0"]),
     ({"overrides": ["viko.polish_min_outliers=0"]}, ["viko.polish_min_outliers", "greater than 0"]),
@@ -148,6 +149,16 @@ def test_the_klt_settings_reach_the_core_and_the_core_checks_them():
     core.viko_klt_window = 21
     core.viko_klt_max_iterations = 0
     with pytest.raises(ValueError, match="klt_max_iterations"):
+        core.validate()
+
+
+@pytest.mark.skipif(not HAS_ESTIMATOR, reason="core built without the estimator")
+def test_the_model_error_tolerance_reaches_the_core_and_the_core_checks_it():
+    assert to_estimator_config(build_config()[0]).viko_model_error_tolerance == 0.0  # the core's default: off
+    core = to_estimator_config(build_config(overrides=["viko.model_error_tolerance=2"])[0])
+    assert core.viko_model_error_tolerance == 2.0
+    core.viko_model_error_tolerance = -1.0  # past the pydantic layer: the core's own check
+    with pytest.raises(ValueError, match="model_error_tolerance"):
         core.validate()
 
 

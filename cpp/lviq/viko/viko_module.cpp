@@ -238,6 +238,7 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
     wc.max_solver_time = config_.max_solver_time;
     wc.function_tolerance = config_.function_tolerance;
     wc.gradient_tolerance = config_.gradient_tolerance;
+    wc.model_error_tolerance = config_.model_error_tolerance;
     wc.gravity = prior.g;
     window_ = std::make_unique<SlidingWindow>(wc);
     const double var = std::min(P_prior.diagonal().segment<6>(StateIndex::kRCam0).minCoeff(),

@@ -97,6 +97,14 @@ struct VikoConfig {
   /// manifold) is below this. Ceres' default (1e-10) stops none of the window's solves; 300 saves
   /// 6–22 % of the iterations for up to 3 % of the ATE (docs/viko_time.md "One step per frame").
   double gradient_tolerance = 1e-10;
+  /// A solve stops after an accepted step that the quadratic model predicted to within this ×
+  /// the solve's function tolerance × the cost, instead of computing the next step only to
+  /// discard it (SlidingWindowConfig::model_error_tolerance; 0: off, Ceres' rule alone). At 2
+  /// half of campus_trot's solves skip that step and end where they would have ended anyway,
+  /// but where the window converges slowly (a stereo extrinsic estimated in
+  /// `VikoModule.ARigidStereoPairMovesAsOne`'s scene) it stops short: an option, not the
+  /// default (docs/viko_time.md "The step Ceres computes to discard it").
+  double model_error_tolerance = 0.0;
   /// s per solve. A time limit makes the result depend on the machine's load (not
   /// deterministic); the iteration cap bounds the time instead unless real time asks for one.
   double max_solver_time = 1e6;

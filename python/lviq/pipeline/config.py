@@ -106,6 +106,9 @@ class VikoSection(_Section):
                                       "direction (where it is degenerate, function_tolerance holds)")
     gradient_tolerance: Optional[PositiveFloat] = Field(
         None, description="a solve stops before a step when the step along the gradient (max-norm) is below this")
+    model_error_tolerance: Optional[float] = Field(
+        None, ge=0, description="a solve stops after a step its quadratic model predicted to within this x the "
+                                "function tolerance x the cost, instead of computing the next step to discard it (0: off)")
     max_features: Optional[PositiveInt] = Field(None, description="features tracked per frame")
     klt_window: Optional[int] = Field(None, ge=3, description="KLT window (px)")
     klt_levels: Optional[NonNegativeInt] = Field(None, description="KLT pyramid levels above the image")
@@ -215,6 +218,7 @@ CORE_FIELDS = {
     ("viko", "function_tolerance"): "viko_function_tolerance",
     ("viko", "function_tolerance_lidar"): "viko_function_tolerance_lidar",
     ("viko", "gradient_tolerance"): "viko_gradient_tolerance",
+    ("viko", "model_error_tolerance"): "viko_model_error_tolerance",
     ("viko", "max_features"): "viko_max_features",
     ("viko", "klt_window"): "viko_klt_window",
     ("viko", "klt_levels"): "viko_klt_levels",
