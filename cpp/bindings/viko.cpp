@@ -33,6 +33,7 @@ py::dict healthDict(const VikoHealth& h) {
   d["outliers_removed"] = h.outliers_removed;
   d["function_tolerance"] = h.function_tolerance;
   d["solve_iterations"] = h.solve_iterations;
+  d["solve_linear_solves"] = h.solve_linear_solves;
   d["initial_cost"] = h.initial_cost;
   d["final_cost"] = h.final_cost;
   d["prior_chi2"] = h.prior_chi2;

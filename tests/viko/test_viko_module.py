@@ -84,6 +84,11 @@ def test_vio_on_real_euroc_frames_drifts_less_than_2cm(euroc):
     h = [x for x, u in zip(run.health, run.updated) if u]
     assert min(x["constraining_features"] for x in h) >= 50
     assert all(x["solve_iterations"] >= 1 for x in h)
+    # A step per iteration after Ceres' iteration 0, and one more, discarded, where a solve
+    # (the frame's own, or its polish) ended by its function tolerance.
+    solves = [1 + (x["outliers_removed"] > 0) for x in h]
+    assert all(x["solve_iterations"] - n <= x["solve_linear_solves"] <= x["solve_iterations"] for x, n in zip(h, solves))
+    assert any(x["solve_linear_solves"] == x["solve_iterations"] for x in h)
 
 
 def test_vio_on_euroc_corrects_a_wrong_initial_velocity(euroc):

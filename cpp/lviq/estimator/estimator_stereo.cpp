@@ -73,6 +73,7 @@ void Estimator::addVikoHealth(Health& h, const VikoResult& r) const {
   h["foot_factors"] = static_cast<N>(v.foot_factors);
   h["outliers_removed"] = static_cast<N>(v.outliers_removed);
   h["solve_iterations"] = static_cast<N>(v.solve_iterations);
+  h["solve_linear_solves"] = static_cast<N>(v.solve_linear_solves);
   h["solve_function_tolerance"] = v.function_tolerance;
   h["solve_ms"] = v.solve_ms;
   h["solve_setup_ms"] = v.solve_setup_ms;

@@ -315,6 +315,7 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
   const auto ts = Clock::now();
   auto account = [&h](const ceres::Solver::Summary& s) {
     h.solve_iterations += static_cast<int>(s.iterations.size());
+    h.solve_linear_solves += s.num_linear_solves;
     h.solve_setup_ms += 1e3 * s.preprocessor_time_in_seconds;
     h.solve_jacobian_ms += 1e3 * s.jacobian_evaluation_time_in_seconds;
     h.solve_linear_ms += 1e3 * s.linear_solver_time_in_seconds;

@@ -148,6 +148,9 @@ struct VikoHealth {
   int outliers_removed = 0;
   double function_tolerance = 0.0;  ///< the window solve's (function_tolerance or function_tolerance_lidar)
   int solve_iterations = 0;
+  /// Steps computed (Ceres' linear solves), taken or not: a solve that ends by its function
+  /// tolerance computes one more than it takes (docs/viko_time.md "The step Ceres computes to discard it").
+  int solve_linear_solves = 0;
   double initial_cost = 0.0, final_cost = 0.0;
   double prior_chi2 = 0.0;
   double mean_intensity = -1.0;  ///< of the left image (-1: tracks given directly)

@@ -66,6 +66,9 @@ def on_recording(recording: Path, mode: str, max_seconds, overrides, align_secon
         print(f"  median {np.median(col('solve_iterations')):.0f} iterations (mean "
               f"{np.mean(col('solve_iterations')):.2f}), "
               f"{np.median(col('window_features')):.0f} window features per frame")
+    if col("solve_linear_solves"):
+        # steps computed, taken or not: the steps a solve discards show here, not in its iterations
+        print(f"  mean {np.mean(col('solve_linear_solves')):.2f} linear solves per frame")
     print(f"  CPU {run.cpu_seconds / run.recording_seconds:.2f} s per recording s, "
           f"realtime {run.realtime_factor:.2f}x (fed from memory)")
     gt_path = recording / "groundtruth.tum"
