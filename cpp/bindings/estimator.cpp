@@ -118,6 +118,9 @@ void bindConfig(py::module_& m) {
                 D([](Config& c) -> double& { return c.viko.model_error_tolerance; }),
                 "a solve stops after a step its model predicted to within this x the function tolerance x the cost "
                 "(0: off)");
+  field<double>(cls, "viko_model_error_tolerance_lidar",
+                D([](Config& c) -> double& { return c.viko.model_error_tolerance_lidar; }),
+                "the same after a LiDAR update that constrained the position in every direction");
   field<int>(cls, "viko_min_feature_observations", N([](Config& c) -> int& { return c.viko.min_feature_observations; }),
              "window frames that must have seen a feature before it enters the solve");
   field<double>(cls, "viko_w_co", D([](Config& c) -> double& { return c.viko.w_co; }), "depth-consistency weight (eq. 6)");

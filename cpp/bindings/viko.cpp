@@ -32,6 +32,7 @@ py::dict healthDict(const VikoHealth& h) {
   d["foot_factors"] = h.foot_factors;
   d["outliers_removed"] = h.outliers_removed;
   d["function_tolerance"] = h.function_tolerance;
+  d["model_error_tolerance"] = h.model_error_tolerance;
   d["solve_iterations"] = h.solve_iterations;
   d["solve_linear_solves"] = h.solve_linear_solves;
   d["initial_cost"] = h.initial_cost;
@@ -84,6 +85,7 @@ void bindVikoModule(py::module_& m) {
       .def_readwrite("function_tolerance_lidar", &VikoConfig::function_tolerance_lidar)
       .def_readwrite("gradient_tolerance", &VikoConfig::gradient_tolerance)
       .def_readwrite("model_error_tolerance", &VikoConfig::model_error_tolerance)
+      .def_readwrite("model_error_tolerance_lidar", &VikoConfig::model_error_tolerance_lidar)
       .def_readwrite("min_constraining", &VikoConfig::min_constraining)
       .def_readwrite("dark_mean_intensity", &VikoConfig::dark_mean_intensity)
       .def_readwrite("min_mean_intensity", &VikoConfig::min_mean_intensity)

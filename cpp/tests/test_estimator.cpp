@@ -128,6 +128,7 @@ TEST(Estimator, NonPositiveVikoGradientToleranceIsRefused) {
 
 TEST(Estimator, NegativeVikoModelErrorToleranceIsRefused) {
   expectVikoSettingRange(&VikoConfig::model_error_tolerance, {-1.0, std::nan("")}, 0.0);
+  expectVikoSettingRange(&VikoConfig::model_error_tolerance_lidar, {-1.0, std::nan("")}, 0.0);
 }
 
 TEST(Estimator, NegativeVikoMinMeanIntensityIsRefused) {

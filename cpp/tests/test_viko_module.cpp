@@ -255,6 +255,48 @@ TEST(VikoModule, AFrameAfterAFullLidarFixStopsAtTheLidarTolerance) {
   EXPECT_GT(fewer, loose / 2);  // the loose tolerance stops the solves sooner
 }
 
+// model_error_tolerance_lidar takes model_error_tolerance's place where function_tolerance_lidar
+// takes function_tolerance's: here a bound no step misses, so those solves stop after their first
+// step and compute no step to discard; the other frames keep Ceres' rule, which ends each solve
+// on a discarded step unless it ran to its iteration cap.
+TEST(VikoModule, AFrameAfterAFullLidarFixTakesTheLidarModelErrorTolerance) {
+  VikoConfig config;
+  config.model_error_tolerance_lidar = 1e12;
+  struct Frame {
+    double tolerance;
+    int iterations, linear_solves;
+  };
+  auto run = [&](bool lidar_constrained) {
+    std::vector<Frame> frames;
+    FrameHooks hooks;
+    hooks.after = [&](int, const VikoResult& r, const VikoModule&) {
+      if (r.updated) {
+        frames.push_back({r.health.model_error_tolerance, r.health.solve_iterations, r.health.solve_linear_solves});
+      }
+    };
+    runScene(config, 2.5, true, false, 0.3, 0.0, hooks, initialCovariance(), lidar_constrained);
+    return frames;
+  };
+  const std::vector<Frame> plain = run(false), fixed = run(true);
+  ASSERT_GT(plain.size(), 15u);
+  int discarded = 0;
+  for (const Frame& f : plain) {
+    EXPECT_EQ(f.tolerance, 0.0);
+    discarded += f.linear_solves == f.iterations;
+  }
+  EXPECT_GT(discarded, static_cast<int>(plain.size()) / 2);
+  EXPECT_EQ(fixed.front().tolerance, 0.0);  // no prior yet
+  int stopped = 0;
+  for (const Frame& f : fixed) {
+    if (f.tolerance == 0.0) continue;
+    EXPECT_EQ(f.tolerance, 1e12);
+    ++stopped;
+    // One step per solve (two iterations with Ceres' iteration 0), the polish's included.
+    EXPECT_EQ(f.iterations, 2 * f.linear_solves);
+  }
+  EXPECT_GT(stopped, static_cast<int>(fixed.size()) / 2);
+}
+
 // The outlier gate (max_reprojection_error) after the solve: one observation moved 25 px off its
 // track is removed with its feature, and the window is solved polish_iterations more iterations.
 struct GateRun {

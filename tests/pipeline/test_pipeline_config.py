@@ -117,6 +117,8 @@ def test_bad_set_keys_say_what_exists(item, words):
     ({"overrides": ["viko.function_tolerance=1.5"]}, ["viko.function_tolerance", "less than 1"]),
     ({"overrides": ["viko.gradient_tolerance=0"]}, ["viko.gradient_tolerance", "greater than 0"]),
     ({"overrides": ["viko.model_error_tolerance=-1"]}, ["viko.model_error_tolerance", "greater than or equal to 0"]),
+    ({"overrides": ["viko.model_error_tolerance_lidar=-1"]},
+     ["viko.model_error_tolerance_lidar", "greater than or equal to 0"]),
     ({"overrides": ["viko.min_mean_intensity=-1"]}, ["viko.min_mean_intensity", "greater than or equal to 0"]),
     ({"overrides": ["viko.polish_iterations=-1"]}, ["viko.polish_iterations", "greater than or equal to 0"]),
     ({"overrides": ["viko.polish_min_outliers=0"]}, ["viko.polish_min_outliers", "greater than 0"]),

@@ -76,6 +76,22 @@ def test_the_window_stops_sooner_after_a_lidar_fix_in_every_direction(runs, reco
     assert set(tolerances(same)) == {1e-3}  # the setting reaches the core
 
 
+def test_the_model_error_stop_follows_the_lidar_tolerance(runs, recording):
+    """viko.model_error_tolerance_lidar where the window stops at function_tolerance_lidar,
+    viko.model_error_tolerance elsewhere (off by default: Ceres' rule alone)."""
+    def pairs(result):
+        return {(e.health["solve_function_tolerance"], e.health["solve_model_error_tolerance"])
+                for e in result.estimates if e.health.get("viko_updated") == 1}
+
+    from lviq.viko import VikoConfig
+    core = VikoConfig()  # the core's defaults
+    assert pairs(runs["vio"]) == {(1e-3, core.model_error_tolerance)}
+    assert pairs(runs["full"]) == {(1e-3, core.model_error_tolerance), (3e-3, core.model_error_tolerance_lidar)}
+    other = _run(recording, "full", **{"viko.model_error_tolerance": 5.0, "viko.model_error_tolerance_lidar": 7.0,
+                                       "pipeline.max_seconds": 4.0})
+    assert pairs(other) == {(1e-3, 5.0), (3e-3, 7.0)}  # the settings reach the core
+
+
 def test_after_the_lidar_stops_the_window_converges_as_without_it(recording):
     """A LIKO update speaks for the frames of the next 0.3 s only: once the scans stop, vision
     carries the estimate and the window goes back to viko.function_tolerance."""

@@ -90,6 +90,7 @@ void EstimatorConfig::validate() const {
   }
   if (!(viko.gradient_tolerance > 0.0)) fail("viko.gradient_tolerance must be > 0");
   if (!(viko.model_error_tolerance >= 0.0)) fail("viko.model_error_tolerance must be >= 0");
+  if (!(viko.model_error_tolerance_lidar >= 0.0)) fail("viko.model_error_tolerance_lidar must be >= 0");
   if (!(viko.min_mean_intensity >= 0.0)) fail("viko.min_mean_intensity must be >= 0");
   if (viko.tracker.window_size < 3) fail("viko.klt_window must be >= 3 px");
   if (viko.tracker.pyramid_max_level < 0) fail("viko.klt_levels must be >= 0");

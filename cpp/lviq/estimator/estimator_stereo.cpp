@@ -75,6 +75,7 @@ void Estimator::addVikoHealth(Health& h, const VikoResult& r) const {
   h["solve_iterations"] = static_cast<N>(v.solve_iterations);
   h["solve_linear_solves"] = static_cast<N>(v.solve_linear_solves);
   h["solve_function_tolerance"] = v.function_tolerance;
+  h["solve_model_error_tolerance"] = v.model_error_tolerance;
   h["solve_ms"] = v.solve_ms;
   h["solve_setup_ms"] = v.solve_setup_ms;
   h["solve_jacobian_ms"] = v.solve_jacobian_ms;

@@ -219,7 +219,8 @@ class StopWhenTheModelPredictsTheStep final : public ceres::IterationCallback {
 
 }  // namespace
 
-ceres::Solver::Summary SlidingWindow::solve(int max_iterations, double function_tolerance) {
+ceres::Solver::Summary SlidingWindow::solve(int max_iterations, double function_tolerance,
+                                           double model_error_tolerance) {
   ceres::Problem::Options problem_options;
   problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -273,8 +274,9 @@ ceres::Solver::Summary SlidingWindow::solve(int max_iterations, double function_
     for (auto& [block, e] : externals_) ordering->AddElementToGroup(block, group++);
     options.linear_solver_ordering = ordering;
   }
-  StopWhenTheModelPredictsTheStep stop(config_.model_error_tolerance * options.function_tolerance);
-  if (config_.model_error_tolerance > 0.0) options.callbacks.push_back(&stop);
+  const double model_error = model_error_tolerance < 0.0 ? config_.model_error_tolerance : model_error_tolerance;
+  StopWhenTheModelPredictsTheStep stop(model_error * options.function_tolerance);
+  if (model_error > 0.0) options.callbacks.push_back(&stop);
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
   return summary;

@@ -108,8 +108,9 @@ class SlidingWindow {
                      std::vector<double*> blocks);
 
   /// Repropagates the preintegrations whose bias moved and solves eq. 6 with Ceres.
-  /// max_iterations < 0, function_tolerance <= 0: the config's.
-  ceres::Solver::Summary solve(int max_iterations = -1, double function_tolerance = -1.0);
+  /// max_iterations < 0, function_tolerance <= 0, model_error_tolerance < 0: the config's.
+  ceres::Solver::Summary solve(int max_iterations = -1, double function_tolerance = -1.0,
+                               double model_error_tolerance = -1.0);
 
   /// Marginalises the oldest frame: every factor on it (and on the features it anchors) goes
   /// into the prior. Returns the ids of the features marginalised with it.

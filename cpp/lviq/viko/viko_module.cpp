@@ -322,16 +322,17 @@ VikoResult VikoModule::process(double t, const StereoFrameTracks& tracks, const 
   };
   // A window without a marginalisation prior is still starting: its biases, extrinsics and
   // depths rest on few frames, so it converges to the tight tolerance whatever the LiDAR says.
-  h.function_tolerance = lidar_constrained && window_->hasPrior() ? config_.function_tolerance_lidar
-                                                                  : config_.function_tolerance;
-  ceres::Solver::Summary summary = window_->solve(-1, h.function_tolerance);
+  const bool pinned = lidar_constrained && window_->hasPrior();
+  h.function_tolerance = pinned ? config_.function_tolerance_lidar : config_.function_tolerance;
+  h.model_error_tolerance = pinned ? config_.model_error_tolerance_lidar : config_.model_error_tolerance;
+  ceres::Solver::Summary summary = window_->solve(-1, h.function_tolerance, h.model_error_tolerance);
   h.initial_cost = summary.initial_cost;
   account(summary);
   h.outliers_removed = features_->removeOutliers(*window_);
   if (h.outliers_removed > 0 && h.outliers_removed >= config_.polish_min_outliers && config_.polish_iterations > 0 &&
       summary.IsSolutionUsable()) {
     // Polishing after dropping outliers: the solution has only moved by what they pulled.
-    summary = window_->solve(config_.polish_iterations, h.function_tolerance);
+    summary = window_->solve(config_.polish_iterations, h.function_tolerance, h.model_error_tolerance);
     account(summary);
   }
   h.final_cost = summary.final_cost;

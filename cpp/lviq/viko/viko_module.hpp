@@ -105,6 +105,11 @@ struct VikoConfig {
   /// `VikoModule.ARigidStereoPairMovesAsOne`'s scene) it stops short: an option, not the
   /// default (docs/viko_time.md "The step Ceres computes to discard it").
   double model_error_tolerance = 0.0;
+  /// The same for a frame whose window stops at function_tolerance_lidar (after a LiDAR update
+  /// that constrained the position in every direction, the window with a prior): the filter's
+  /// factor pins the window there, where a degenerate direction (a corridor's axis) or no LiDAR
+  /// leaves the window's own convergence to carry the estimate and keeps model_error_tolerance.
+  double model_error_tolerance_lidar = 0.0;
   /// s per solve. A time limit makes the result depend on the machine's load (not
   /// deterministic); the iteration cap bounds the time instead unless real time asks for one.
   double max_solver_time = 1e6;
@@ -147,6 +152,7 @@ struct VikoHealth {
   int foot_factors = 0;          ///< foot factors added for this frame (one per leg)
   int outliers_removed = 0;
   double function_tolerance = 0.0;  ///< the window solve's (function_tolerance or function_tolerance_lidar)
+  double model_error_tolerance = 0.0;  ///< the window solve's (model_error_tolerance or its _lidar)
   int solve_iterations = 0;
   /// Steps computed (Ceres' linear solves), taken or not: a solve that ends by its function
   /// tolerance computes one more than it takes (docs/viko_time.md "The step Ceres computes to discard it").

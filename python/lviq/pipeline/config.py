@@ -109,6 +109,9 @@ class VikoSection(_Section):
     model_error_tolerance: Optional[float] = Field(
         None, ge=0, description="a solve stops after a step its quadratic model predicted to within this x the "
                                 "function tolerance x the cost, instead of computing the next step to discard it (0: off)")
+    model_error_tolerance_lidar: Optional[float] = Field(
+        None, ge=0, description="model_error_tolerance after a LiDAR update that constrained the position in every "
+                                "direction (where it is degenerate, model_error_tolerance holds)")
     max_features: Optional[PositiveInt] = Field(None, description="features tracked per frame")
     klt_window: Optional[int] = Field(None, ge=3, description="KLT window (px)")
     klt_levels: Optional[NonNegativeInt] = Field(None, description="KLT pyramid levels above the image")
@@ -219,6 +222,7 @@ CORE_FIELDS = {
     ("viko", "function_tolerance_lidar"): "viko_function_tolerance_lidar",
     ("viko", "gradient_tolerance"): "viko_gradient_tolerance",
     ("viko", "model_error_tolerance"): "viko_model_error_tolerance",
+    ("viko", "model_error_tolerance_lidar"): "viko_model_error_tolerance_lidar",
     ("viko", "max_features"): "viko_max_features",
     ("viko", "klt_window"): "viko_klt_window",
     ("viko", "klt_levels"): "viko_klt_levels",
