@@ -109,7 +109,9 @@ struct VikoConfig {
   /// that constrained the position in every direction, the window with a prior): the filter's
   /// factor pins the window there, where a degenerate direction (a corridor's axis) or no LiDAR
   /// leaves the window's own convergence to carry the estimate and keeps model_error_tolerance.
-  double model_error_tolerance_lidar = 0.0;
+  /// On campus_trot 99 % of `full`'s solves are such, and at 2 they compute a quarter fewer steps
+  /// at the same ATE (docs/viko_time.md "The step Ceres computes to discard it").
+  double model_error_tolerance_lidar = 2.0;
   /// s per solve. A time limit makes the result depend on the machine's load (not
   /// deterministic); the iteration cap bounds the time instead unless real time asks for one.
   double max_solver_time = 1e6;
