@@ -18,6 +18,12 @@ def test_the_state_is_read_along_the_recording(smoke_dir, capsys):
     rms = re.search(r"velocity error RMS x y z \[\s*([\d.]+)", out)
     assert rms and float(rms[1]) < 50.0  # mm/s along x, the smoke walk's direction
     assert re.search(r"0- +10 s: mean velocity error x", out)
+    # along the walk the position's error since the first reading stays within a few σ of the filter's
+    position = re.search(r"0- +10 s: position error since the first reading x\s*([-+\d.]+) .* sigma x\s*([\d.]+)", out)
+    assert position, out
+    assert abs(float(position[1])) < 20.0 and 0.0 < float(position[2]) < 20.0  # mm
+    largest = re.search(r"position error over sigma, largest x y z \[\s*([\d.]+)", out)
+    assert largest and float(largest[1]) < 10.0
 
 
 def test_bad_arguments_are_one_line(tmp_path, smoke_dir, capsys):

@@ -7,7 +7,12 @@ mm, rotation in millidegrees), the stereo baseline against the calibration's (�
 accelerometer bias, and the velocity's error against the ground truth's (central differences of
 its positions over ±50 ms) with the filter's σ; then the mean velocity error per 10 s. The
 central difference smooths the gait's bounce, so the vertical error says more about that
-smoothing than about the filter; the horizontal components are the ones to read.
+smoothing than about the filter; the horizontal components are the ones to read. Last, at the
+end of every 10 s, the position's error (the estimate's displacement since the first reading
+against the ground truth's) beside the filter's position σ. Read it along the direction of
+travel: the world frame's tilt and yaw from the start (which the filter's σ of a position does not
+hold, the map being built in that frame) turn distance walked into error across it, e.g. 0.2° of
+pitch over 4 m into 14 mm of height.
 
     python -m lviq.bench.state_trace --recording ~/.cache/lviq/sim/corridor_trot [--mode full]
         [--every 5] [--set viko.klt_window=24 ...]
@@ -38,11 +43,15 @@ def trace(recording_dir: Path, mode: str, every: float, overrides=()) -> List[di
     from lviq.trajectory import read_tum
 
     velocity = slice(StateIndex.V, StateIndex.V + 3)
+    position = slice(StateIndex.P, StateIndex.P + 3)
 
     cameras = yaml.safe_load((recording_dir / "calibration.yaml").read_text())["cameras"]
     T0, T1 = (np.array(cameras[c]["T_imu_cam"]) for c in ("cam0", "cam1"))
     baseline0 = np.linalg.norm((np.linalg.inv(T0) @ T1)[:3, 3])
     gt = read_tum(recording_dir / "groundtruth.tum")
+
+    def gt_position(t: float) -> np.ndarray:
+        return np.array([np.interp(t, gt.stamps, gt.positions[:, k]) for k in range(3)])
 
     def gt_velocity(t: float) -> np.ndarray:
         p = [np.array([np.interp(s, gt.stamps, gt.positions[:, k]) for k in range(3)])
@@ -65,10 +74,13 @@ def trace(recording_dir: Path, mode: str, every: float, overrides=()) -> List[di
             T = s["T_imu_cam0"]
             error = s["velocity"] - gt_velocity(s["t"])
             sigma = np.sqrt(np.diag(s["covariance"][velocity, velocity]))
+            position_error = s["position"] - gt_position(s["t"])
+            position_sigma = np.sqrt(np.diag(s["covariance"][position, position]))
             rows.append({"t": s["t"], "extrinsic_mm": (T[:3, 3] - T0[:3, 3]) * 1e3,
                          "extrinsic_mdeg": rotation_angle_mdeg(T0[:3, :3].T @ T[:3, :3]),
                          "baseline_permil": 1e3 * (np.linalg.norm((np.linalg.inv(T) @ s["T_imu_cam1"])[:3, 3]) / baseline0 - 1),
-                         "accel_bias_mm_s2": s["accel_bias"] * 1e3, "velocity_error": error, "velocity_sigma": sigma})
+                         "accel_bias_mm_s2": s["accel_bias"] * 1e3, "velocity_error": error, "velocity_sigma": sigma,
+                         "position_error": position_error, "position_sigma": position_sigma})
     pipe.finish()
     return rows
 
@@ -114,6 +126,20 @@ def main(argv=None) -> int:
         if w.any():
             print(f"  {a:3d}-{a + 10:3d} s: mean velocity error x {e[w, 0].mean():+5.1f} y {e[w, 1].mean():+5.1f} "
                   f"z {e[w, 2].mean():+5.1f} mm/s ({w.sum()} readings)")
+    # The displacement since the first reading against the ground truth's, beside the filter's
+    # position σ: an error many σ wide says the estimate is surer along that axis than it is right
+    # (docs/viko_time.md "The corridor's axis and the weight of the images").
+    p = np.array([r["position_error"] for r in rows]) * 1e3
+    p -= p[0]
+    ps = np.array([r["position_sigma"] for r in rows]) * 1e3
+    for a in range(0, int(t[-1]) + 1, 10):
+        w = np.flatnonzero((t >= a) & (t < a + 10))
+        if len(w):
+            k = w[-1]
+            print(f"  {a:3d}-{a + 10:3d} s: position error since the first reading x {p[k, 0]:+6.1f} y {p[k, 1]:+6.1f} "
+                  f"z {p[k, 2]:+6.1f} mm at {t[k]:5.1f} s, sigma x {ps[k, 0]:5.1f} y {ps[k, 1]:5.1f} z {ps[k, 2]:5.1f} mm")
+    ratio = np.abs(p[1:]) / ps[1:]
+    print(f"  position error over sigma, largest x y z {ratio.max(0).round(1)}")
     return 0
 
 
