@@ -54,8 +54,7 @@ def trace(recording_dir: Path, mode: str, every: float, overrides=()) -> List[di
         return np.array([np.interp(t, gt.stamps, gt.positions[:, k]) for k in range(3)])
 
     def gt_velocity(t: float) -> np.ndarray:
-        p = [np.array([np.interp(s, gt.stamps, gt.positions[:, k]) for k in range(3)])
-             for s in (t - GT_HALF_SPAN_S, t + GT_HALF_SPAN_S)]
+        p = [gt_position(s) for s in (t - GT_HALF_SPAN_S, t + GT_HALF_SPAN_S)]
         return (p[1] - p[0]) / (2 * GT_HALF_SPAN_S)
 
     recording, pipe = mode_pipeline(recording_dir, mode, None, tuple(overrides))
@@ -138,8 +137,8 @@ def main(argv=None) -> int:
             k = w[-1]
             print(f"  {a:3d}-{a + 10:3d} s: position error since the first reading x {p[k, 0]:+6.1f} y {p[k, 1]:+6.1f} "
                   f"z {p[k, 2]:+6.1f} mm at {t[k]:5.1f} s, sigma x {ps[k, 0]:5.1f} y {ps[k, 1]:5.1f} z {ps[k, 2]:5.1f} mm")
-    ratio = np.abs(p[1:]) / ps[1:]
-    print(f"  position error over sigma, largest x y z {ratio.max(0).round(1)}")
+    if len(rows) > 1:  # the first reading is the origin of the displacement
+        print(f"  position error over sigma, largest x y z {(np.abs(p[1:]) / ps[1:]).max(0).round(1)}")
     return 0
 
 
