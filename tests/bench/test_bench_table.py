@@ -206,3 +206,47 @@ def test_merged_repeats_say_when_the_trajectories_differ():
     assert row.notes == ["the 3 runs' trajectories differ (ATE 3.00-4.00 mm); the scores are the first run's"]
     same = merge_repeats([run("a", 0.003, 2.0, 20.0), run("a", 0.003, 3.0, 10.0)])
     assert same.notes == [] and same.realtime_factor == 2.5
+
+
+def test_seeds_draw_each_scenario_again_and_give_the_median_over_the_draws(smoke_dir, tmp_path):
+    """`--seeds 1,2`: smoke's own draw (seed 1, reused from the cache) and a second one simulated
+    with the simulator's noise and the world seeded by 2, each its own row and cache folder; the
+    markdown adds each method's median ATE over the two."""
+    import numpy as np
+    import yaml
+
+    cache = _smoke_cache(smoke_dir, tmp_path / "cache")
+    out = tmp_path / "bench"
+    result = CliRunner().invoke(app, ["bench", "--scenarios", "smoke", "--seeds", "1,2", "--modes", "lio",
+                                      "--no-kiss-icp", "--cache", str(cache), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "smoke: cached recording" in result.output and "smoke@seed2: simulating into" in result.output
+    drawn = yaml.safe_load((cache / "smoke@seed2" / "scenario.yaml").read_text())
+    assert drawn["seed"] == 2 and drawn["world"]["seed"] == 2
+    own = yaml.safe_load((smoke_dir / "scenario.yaml").read_text())
+    assert {k: v for k, v in drawn.items() if k not in ("name", "seed", "world")} == \
+        {k: v for k, v in own.items() if k not in ("name", "seed", "world")}  # path, gait, sensors as they are
+    bench = json.loads((out / "bench.json").read_text())
+    assert bench["seeds"] == [1, 2]
+    rows = {r["scenario"]: r for r in bench["rows"]}
+    assert set(rows) == {"smoke", "smoke@seed2"}
+    assert rows["smoke"]["trajectory_digest"] != rows["smoke@seed2"]["trajectory_digest"]
+    ate = [rows[s]["ate_rmse_m"] for s in ("smoke", "smoke@seed2")]
+    assert all(a < 0.01 for a in ate)  # lio's bound on smoke, on the other draw too
+    md = (out / "bench.md").read_text()
+    assert "| method | smoke (2 draws) |" in md
+    assert f"| lio | {float(np.median(ate)):.4f} ({min(ate):.4f}-{max(ate):.4f}, 2) |" in md
+
+
+def test_the_scenarios_own_seed_is_its_own_draw_and_bad_seeds_are_one_line():
+    from lviq.bench.command import scenario_draw
+    from lviq.sim import load_scenario
+
+    assert scenario_draw("corridor_trot", 21) == ("corridor_trot", load_scenario("corridor_trot").model_dump())
+    assert scenario_draw("corridor_trot")[0] == "corridor_trot"
+    label, drawn = scenario_draw("corridor_trot", 22)
+    assert label == "corridor_trot@seed22" and drawn["seed"] == 22 and drawn["world"]["seed"] == 22
+    for bad in ("x", "-3", "1.5"):
+        result = CliRunner().invoke(app, ["bench", "--seeds", bad])
+        lines = [line for line in result.output.splitlines() if line.strip()]
+        assert result.exit_code == 2 and len(lines) == 1 and "--seeds" in lines[0], result.output

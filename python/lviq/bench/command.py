@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 import platform
 from pathlib import Path
-from typing import List, Optional
+from typing import List, Optional, Tuple
 
 import typer
 import yaml
@@ -52,18 +52,44 @@ def stale_reason(folder: Path, want: dict) -> Optional[str]:
     return None
 
 
-def cached_recording(name: str, cache: Path, echo=print) -> Path:
-    """The cached recording of built-in scenario `name`, simulated first when missing or stale."""
-    from lviq.sim import load_scenario, simulate
+def scenario_draw(name: str, seed: Optional[int] = None) -> Tuple[str, dict]:
+    """(label, resolved scenario) of built-in scenario `name` drawn with `seed`: the simulator's
+    noise and the world's layout and texture both seeded by it, the path, gait and sensors as they
+    are. The scenario's own draw (seed None, or the seed it already has for both) keeps its name;
+    another is NAME@seedN."""
+    from lviq.sim import load_scenario
 
-    want = load_scenario(name).model_dump()
-    folder = cache / name
+    scenario = load_scenario(name)
+    if seed is None or (scenario.seed == seed and scenario.world.seed == seed):
+        return name, scenario.model_dump()
+    label = f"{name}@seed{seed}"
+    world = scenario.world.model_copy(update={"seed": seed})
+    return label, scenario.model_copy(update={"name": label, "seed": seed, "world": world}).model_dump()
+
+
+def cached_recording(name: str, cache: Path, echo=print, seed: Optional[int] = None) -> Path:
+    """The cached recording of built-in scenario `name` (drawn with `seed`, see scenario_draw),
+    simulated first when missing or stale. Each draw has its own folder, named by its label."""
+    from lviq.sim import simulate
+
+    label, want = scenario_draw(name, seed)
+    folder = cache / label
     reason = stale_reason(folder, want)
     if reason is None:
-        echo(f"{name}: cached recording {folder}")
+        echo(f"{label}: cached recording {folder}")
         return folder
-    echo(f"{name}: simulating into {folder}: {reason} (takes a while for the long scenarios)")
+    echo(f"{label}: simulating into {folder}: {reason} (takes a while for the long scenarios)")
     return Path(simulate(want, folder))
+
+
+def _seeds(text: str) -> List[Optional[int]]:
+    """--seeds: non-negative integers, comma-separated; none given is each scenario's own draw."""
+    seeds = []
+    for word in _names(text):
+        if not word.isdigit():
+            _fail(f"--seeds takes non-negative integers, comma-separated, not {word!r}")
+        seeds.append(int(word))
+    return list(dict.fromkeys(seeds)) or [None]
 
 
 def bench_command(
@@ -78,6 +104,9 @@ def bench_command(
     kiss_icp: bool = typer.Option(True, "--kiss-icp/--no-kiss-icp", help="Add KISS-ICP as a baseline row."),
     repeats: int = typer.Option(1, "--repeats", help="Runs of every method, in rounds; the table gives the median "
                                 "times and each row's range of realtime factors."),
+    seeds: str = typer.Option("", "--seeds", help="Draws of every scenario, comma-separated seeds of the simulator's "
+                              "noise and the world's layout and texture (default: each scenario's own); the table "
+                              "adds each method's median ATE over the draws."),
 ) -> None:
     """Accuracy (ATE/RPE) and timing of each mode and KISS-ICP on simulated scenarios."""
     from rich.console import Console
@@ -102,6 +131,7 @@ def bench_command(
         _fail("--max-seconds must be > 0")
     if repeats < 1:
         _fail("--repeats must be >= 1")
+    draws = _seeds(seeds)
 
     from .table import bench_scenario, markdown, write_bench
 
@@ -111,13 +141,16 @@ def bench_command(
     from lviq.sim import ScenarioError
 
     for name in scenario_names:
-        try:  # e.g. the robot models are missing, or a cached recording is unreadable
-            folder = cached_recording(name, cache, lambda s: console.print(s, highlight=False))
-            rows += bench_scenario(name, folder, mode_names, kiss_icp, max_seconds, out / "trajectories", repeats)
-        except (ScenarioError, RecordingError, OSError) as exc:
-            _fail(f"{name}: {exc}")
+        for seed in draws:
+            try:  # e.g. the robot models are missing, or a cached recording is unreadable
+                folder = cached_recording(name, cache, lambda s: console.print(s, highlight=False), seed)
+                # the folder is named by the draw's label (scenario_draw)
+                rows += bench_scenario(folder.name, folder, mode_names, kiss_icp, max_seconds, out / "trajectories",
+                                       repeats)
+            except (ScenarioError, RecordingError, OSError) as exc:
+                _fail(f"{name}" + ("" if seed is None else f" (seed {seed})") + f": {exc}")
     md = write_bench(rows, out, {"scenarios": scenario_names, "modes": mode_names, "max_seconds": max_seconds,
-                                 "repeats": repeats,
+                                 "repeats": repeats, "seeds": [d for d in draws if d is not None],
                                  "machine": {"cpus": os.cpu_count(), "platform": platform.platform()}})
     console.print(Markdown(markdown(rows)))
     console.print(f"written: {md} and {out / 'bench.json'}", highlight=False)

@@ -246,6 +246,7 @@ def markdown(rows: List[BenchRow], title: str = "lviq bench") -> str:
              "| method | " + " | ".join(scenarios) + " |", "|---" * (len(scenarios) + 1) + "|"]
     for m in methods:
         lines.append(f"| {m} | " + " | ".join(cell[m, s].cell if (m, s) in cell else "-" for s in scenarios) + " |")
+    lines += over_draws(rows)
     notes = [f"- {r.scenario} {r.method}: {n}" for r in rows for n in r.notes]
     lines += ["", "Notes (what each run reported):", "", *notes] if notes else []
     lines += ["", "Timing: median / p95 ms per call of each module; realtime factor = recording s / wall s; "
@@ -266,6 +267,32 @@ def markdown(rows: List[BenchRow], title: str = "lviq bench") -> str:
             lines.append(f"| {r.scenario} | {r.method} | {module} | {t['median_ms']:.2f} | {t['p95_ms']:.2f} "
                          f"| {t['calls']} | {rtf} | {cpu} |")
     return "\n".join(lines) + "\n"
+
+
+def over_draws(rows: List[BenchRow]) -> List[str]:
+    """Markdown lines: each method's median ATE (first ALIGN_SECONDS aligned) and range over the
+    draws of every scenario the bench ran with more than one seed (rows SCENARIO and
+    SCENARIO@seedN, `lviq bench --seeds`); none when no scenario has two draws."""
+    draws: Dict[str, List[str]] = {}
+    for r in rows:
+        base = r.scenario.split("@seed")[0]
+        if r.scenario not in draws.setdefault(base, []):
+            draws[base].append(r.scenario)
+    several = [base for base, labels in draws.items() if len(labels) > 1]
+    if not several:
+        return []
+    methods = list(dict.fromkeys(r.method for r in rows))
+    lines = ["", "Over the draws (`--seeds`): median ATE (first "
+             f"{ALIGN_SECONDS:g} s aligned) and its range, metres, of the draws with a score.", "",
+             "| method | " + " | ".join(f"{b} ({len(draws[b])} draws)" for b in several) + " |",
+             "|---" * (len(several) + 1) + "|"]
+    for m in methods:
+        cells = []
+        for b in several:
+            ate = [r.ate_rmse_m for r in rows if r.method == m and r.scenario in draws[b] and r.ate_rmse_m is not None]
+            cells.append(f"{float(np.median(ate)):.4f} ({min(ate):.4f}-{max(ate):.4f}, {len(ate)})" if ate else "-")
+        lines.append(f"| {m} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def write_bench(rows: List[BenchRow], out_dir: Path, extra: Optional[dict] = None) -> Path:
