@@ -250,3 +250,37 @@ def test_the_scenarios_own_seed_is_its_own_draw_and_bad_seeds_are_one_line():
         result = CliRunner().invoke(app, ["bench", "--seeds", bad])
         lines = [line for line in result.output.splitlines() if line.strip()]
         assert result.exit_code == 2 and len(lines) == 1 and "--seeds" in lines[0], result.output
+
+
+def test_config_and_set_reach_every_run_layered_as_lviq_run_does(bench_out, smoke_dir, tmp_path):
+    """`--config FILE` and `--set` apply to every mode's run: one iteration of LIKO's update per
+    scan changes lio's trajectory; `--set` over the file's value (back to the default 5) gives the
+    default run's trajectory again. bench.json and bench.md's title say what was set."""
+    out_default, _ = bench_out
+    default = {r["method"]: r for r in json.loads((out_default / "bench.json").read_text())["rows"]}["lio"]
+    cache = _smoke_cache(smoke_dir, tmp_path / "cache")
+    config = tmp_path / "one_iteration.yaml"
+    config.write_text("liko:\n  max_iterations: 1\n")
+    digests = {}
+    for name, extra in (("file", []), ("file_then_set", ["--set", "liko.max_iterations=5"])):
+        out = tmp_path / name
+        result = CliRunner().invoke(app, ["bench", "--scenarios", "smoke", "--modes", "lio", "--no-kiss-icp",
+                                          "--cache", str(cache), "--out", str(out), "--config", str(config),
+                                          *extra])
+        assert result.exit_code == 0, result.output
+        bench = json.loads((out / "bench.json").read_text())
+        assert bench["config_file"] == str(config) and bench["overrides"] == extra[1:]
+        assert (out / "bench.md").read_text().startswith(f"# lviq bench --config {config}" +
+                                                         "".join(f" --set {o}" for o in extra[1:]) + "\n")
+        digests[name] = bench["rows"][0]["trajectory_digest"]
+    assert digests["file"] != default["trajectory_digest"]
+    assert digests["file_then_set"] == default["trajectory_digest"]
+
+
+def test_bad_config_or_set_is_one_line_before_anything_runs(tmp_path):
+    for args in (["--set", "liko.no_such_key=1"], ["--set", "liko.max_iterations=-1"],
+                 ["--config", str(tmp_path / "missing.yaml")]):
+        result = CliRunner().invoke(app, ["bench", "--scenarios", "smoke", "--cache", str(tmp_path / "cache"), *args])
+        lines = [line for line in result.output.splitlines() if line.strip()]
+        assert result.exit_code == 2 and len(lines) == 1 and lines[0].startswith("lviq bench: error:"), result.output
+    assert not (tmp_path / "cache").exists()  # nothing simulated

@@ -131,12 +131,15 @@ def run_mode(recording_dir, mode: str, max_seconds: Optional[float] = None, over
     return _mode_run(mode, result, cpu, rss_t=np.array(rss_t), rss_mb=np.array(rss_mb))
 
 
-def mode_pipeline(recording_dir, mode: str, max_seconds: Optional[float], overrides: Tuple[str, ...]):
-    """DIR/recording.mcap and a Pipeline of mode `mode` for it (the config as `lviq run` builds it)."""
+def mode_pipeline(recording_dir, mode: str, max_seconds: Optional[float], overrides: Tuple[str, ...],
+                  config_file: Optional[Path] = None):
+    """DIR/recording.mcap and a Pipeline of mode `mode` for it (the config as `lviq run` builds it:
+    the recording's preset, then `config_file`, then `overrides`, then the mode)."""
     from lviq.pipeline import Pipeline, build_config
 
     recording = Path(recording_dir) / "recording.mcap"
-    config, _ = build_config(recording, mode=mode, overrides=overrides, options={"max_seconds": max_seconds})
+    config, _ = build_config(recording, config_file=config_file, overrides=overrides, mode=mode,
+                             options={"max_seconds": max_seconds})
     return recording, Pipeline(config)
 
 

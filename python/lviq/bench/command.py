@@ -107,6 +107,10 @@ def bench_command(
     seeds: str = typer.Option("", "--seeds", help="Draws of every scenario, comma-separated seeds of the simulator's "
                               "noise and the world's layout and texture (default: each scenario's own); the table "
                               "adds each method's median ATE over the draws."),
+    config: Optional[Path] = typer.Option(None, "--config", "-c", help="YAML config file for every mode's run "
+                                          "(as `lviq run --config`; the mode is each row's own)."),
+    set_: List[str] = typer.Option([], "--set", "-s", help="Override a config value of every mode's run: "
+                                   "SECTION.KEY=VALUE, e.g. --set viko.pixel_sigma=2.5 (repeatable)."),
 ) -> None:
     """Accuracy (ATE/RPE) and timing of each mode and KISS-ICP on simulated scenarios."""
     from rich.console import Console
@@ -132,8 +136,16 @@ def bench_command(
     if repeats < 1:
         _fail("--repeats must be >= 1")
     draws = _seeds(seeds)
+    from lviq.pipeline import ConfigError, build_config
 
-    from .table import bench_scenario, markdown, write_bench
+    from .table import Settings, bench_scenario, markdown, write_bench
+
+    settings = Settings(config, tuple(set_))
+    try:  # a bad file, key or value is one line here, not an n/a in every row
+        build_config(config_file=config, overrides=set_)
+    except ConfigError as exc:
+        _fail(str(exc))
+    title = "lviq bench" + (f" --config {config}" if config else "") + "".join(f" --set {o}" for o in set_)
 
     console = Console()
     rows = []
@@ -146,11 +158,12 @@ def bench_command(
                 folder = cached_recording(name, cache, lambda s: console.print(s, highlight=False), seed)
                 # the folder is named by the draw's label (scenario_draw)
                 rows += bench_scenario(folder.name, folder, mode_names, kiss_icp, max_seconds, out / "trajectories",
-                                       repeats)
+                                       repeats, settings)
             except (ScenarioError, RecordingError, OSError) as exc:
                 _fail(f"{name}" + ("" if seed is None else f" (seed {seed})") + f": {exc}")
     md = write_bench(rows, out, {"scenarios": scenario_names, "modes": mode_names, "max_seconds": max_seconds,
                                  "repeats": repeats, "seeds": [d for d in draws if d is not None],
-                                 "machine": {"cpus": os.cpu_count(), "platform": platform.platform()}})
-    console.print(Markdown(markdown(rows)))
+                                 "config_file": None if config is None else str(config), "overrides": list(set_),
+                                 "machine": {"cpus": os.cpu_count(), "platform": platform.platform()}}, title)
+    console.print(Markdown(markdown(rows, title)))
     console.print(f"written: {md} and {out / 'bench.json'}", highlight=False)

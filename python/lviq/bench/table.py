@@ -19,7 +19,7 @@ import json
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Dict, List, Optional
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 import yaml
@@ -33,6 +33,16 @@ KISS_ICP = "kiss_icp"
 # also emits a pose per camera frame (~25 Hz) would be aligned on its first 20 s only — on
 # campus_trot a straight walk that leaves the alignment's roll to the noise (docs/viko_time.md "Stopping rule").
 ALIGN_SECONDS = 50.0
+
+
+@dataclass(frozen=True)
+class Settings:
+    """The estimator's settings of every mode's run (`lviq bench --config/--set`): a YAML config file
+    and SECTION.KEY=VALUE overrides over the recording's preset, as `lviq run` layers them; the mode
+    is each row's own. KISS-ICP runs with its own defaults."""
+
+    config_file: Optional[Path] = None
+    overrides: Tuple[str, ...] = ()
 
 
 @dataclass
@@ -131,16 +141,17 @@ def _score(row: BenchRow, trajectory, gt, trajectories: Optional[Path] = None) -
 
 
 def run_mode(scenario: str, recording_dir: Path, mode: str, gt, max_seconds=None,
-             trajectories: Optional[Path] = None) -> BenchRow:
+             trajectories: Optional[Path] = None, settings: Settings = Settings()) -> BenchRow:
     """One mode of the real estimator; a mode the build refuses becomes an n/a row."""
-    from lviq.pipeline import ConfigError, Pipeline, build_config
+    from lviq.pipeline import ConfigError
     from lviq.pipeline.result import timing_summary
 
-    recording = recording_dir / "recording.mcap"
+    from .child_run import mode_pipeline
+
     row = BenchRow(scenario, mode)
     try:
-        config, _ = build_config(recording, mode=mode, options={"max_seconds": max_seconds})
-        pipeline = Pipeline(config)
+        recording, pipeline = mode_pipeline(recording_dir, mode, max_seconds, settings.overrides,
+                                            settings.config_file)
         cpu0 = process_cpu_seconds()
         result = pipeline.run(recording, ground_truth=False)
         cpu = process_cpu_seconds() - cpu0
@@ -216,7 +227,8 @@ def run_kiss_icp(scenario: str, recording_dir: Path, gt, max_seconds=None,
 
 
 def bench_scenario(scenario: str, recording_dir: Path, modes: List[str], kiss_icp: bool = True,
-                   max_seconds=None, trajectories: Optional[Path] = None, repeats: int = 1) -> List[BenchRow]:
+                   max_seconds=None, trajectories: Optional[Path] = None, repeats: int = 1,
+                   settings: Settings = Settings()) -> List[BenchRow]:
     from lviq.trajectory import read_tum
 
     gt = read_tum(recording_dir / "groundtruth.tum")
@@ -227,7 +239,7 @@ def bench_scenario(scenario: str, recording_dir: Path, modes: List[str], kiss_ic
         keep = trajectories if round_ == 0 else None
         for m in methods:
             runs[m].append(run_kiss_icp(scenario, recording_dir, gt, max_seconds, keep) if m == KISS_ICP
-                           else run_mode(scenario, recording_dir, m, gt, max_seconds, keep))
+                           else run_mode(scenario, recording_dir, m, gt, max_seconds, keep, settings))
     return [merge_repeats(runs[m]) for m in methods]
 
 
@@ -295,12 +307,12 @@ def over_draws(rows: List[BenchRow]) -> List[str]:
     return lines
 
 
-def write_bench(rows: List[BenchRow], out_dir: Path, extra: Optional[dict] = None) -> Path:
-    """DIR/bench.md and DIR/bench.json; returns the markdown file."""
+def write_bench(rows: List[BenchRow], out_dir: Path, extra: Optional[dict] = None, title: str = "lviq bench") -> Path:
+    """DIR/bench.md (headed `title`) and DIR/bench.json; returns the markdown file."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "bench.json").write_text(json.dumps({**(extra or {}), "rows": [asdict(r) for r in rows]},
                                                    indent=2) + "\n")
     md = out_dir / "bench.md"
-    md.write_text(markdown(rows))
+    md.write_text(markdown(rows, title))
     return md
