@@ -104,7 +104,12 @@ def imu_dead_reckoning_error(recording_dir) -> np.ndarray:
     gyr = np.array([[m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z] for _, m in msgs])
     gt = load_tum(recording_dir / "groundtruth.tum")
     gt_ns = np.rint(gt[:, 0] * 1e9).astype(np.int64)
-    # The TUM text keeps 9 decimals: match samples on the shared 200 Hz grid by nearest stamp.
+    # The TUM text keeps 9 decimals: match samples on the shared 200 Hz grid by nearest stamp
+    # (the ground truth's rows at camera frames lie between IMU samples and are left out).
+    off_grid = (gt_ns - gt_ns[0]) % 5_000_000
+    on_grid = np.minimum(off_grid, 5_000_000 - off_grid) < 1000
+    assert on_grid.sum() >= len(gt_ns) // 2
+    gt, gt_ns = gt[on_grid], gt_ns[on_grid]
     k_gt = np.searchsorted(t_ns, gt_ns - 1000)
     assert np.all(np.abs(t_ns[k_gt] - gt_ns) < 10_000)
     assert t_ns[0] == gt_ns[0]

@@ -12,8 +12,8 @@ from lviq.sim import load_scenario, simulate
 from sim_helpers import read_topics, stamp_ns
 
 RATES = {"/imu/data": 400, "/joint_states": 500, "/velodyne_points": 10, "/stereo/left/image_raw": 15,
-         "/stereo/right/image_raw": 15, "/stereo/left/camera_info": 15, "/stereo/right/camera_info": 15,
-         "/ground_truth/pose": 200}
+         "/stereo/right/image_raw": 15, "/stereo/left/camera_info": 15, "/stereo/right/camera_info": 15}
+GROUND_TRUTH = "/ground_truth/pose"  # 200 Hz and at every frame and scan
 SLICE = {"duration": 2.0, "still": [0.5, 0.2], "ramp": 0.5}
 
 
@@ -27,12 +27,20 @@ def test_mcap_reads_back_with_mcap_ros2(smoke_dir):
             h = ros_msg.header
             assert h.stamp.sec * 1_000_000_000 + h.stamp.nanosec == message.log_time
             stamps.setdefault(channel.topic, []).append(message.log_time)
-    assert set(stamps) == set(RATES)
+    assert set(stamps) == set(RATES) | {GROUND_TRUTH}
     for topic, rate in RATES.items():
         t = np.array(stamps[topic]) * 1e-9
         assert np.all(np.diff(t) > 0), topic
         assert np.allclose(np.diff(t), 1.0 / rate, atol=1e-6), topic
         assert abs(len(t) - rate * 10.0) <= 1, (topic, len(t))
+    # The ground truth: its 200 Hz grid and the instant of every image and scan, each once, in order.
+    truth = np.array(stamps[GROUND_TRUTH])
+    assert np.all(np.diff(truth) > 0)
+    grid = stamps["/imu/data"][::2]  # the IMU's 400 Hz clock, every other sample
+    sensors = stamps["/stereo/left/image_raw"] + stamps["/velodyne_points"]
+    assert set(truth) == set(grid) | set(sensors)
+    frames = stamps["/stereo/left/image_raw"]
+    assert len(set(frames) - set(grid)) > len(frames) / 2  # most 15 Hz frames lie between 200 Hz samples
 
 
 def test_messages_follow_the_format(smoke_dir):
@@ -55,7 +63,10 @@ def test_messages_follow_the_format(smoke_dir):
     T01 = np.linalg.inv(np.array(cal["cameras"]["cam0"]["T_imu_cam"])) @ np.array(cal["cameras"]["cam1"]["T_imu_cam"])
     assert np.allclose(T01[:3, 3], [0.1, 0, 0], atol=1e-9)  # cam1 sits 0.1 m along cam0's x
     gt = np.loadtxt(smoke_dir / "groundtruth.tum")
-    assert gt.shape == (2000, 8)
+    truth = read_topics(smoke_dir / "recording.mcap", [GROUND_TRUTH])[GROUND_TRUTH]
+    assert gt.shape == (len(truth), 8) and len(truth) > 2000  # the topic's poses: 200 Hz and the frames'
+    assert np.allclose(gt[:, 0] - gt[0, 0], (np.array([stamp_ns(m) for _, m in truth]) - stamp_ns(truth[0][1])) * 1e-9,
+                       atol=1e-6)
     assert load_scenario(smoke_dir / "scenario.yaml").seed == 1
 
 
@@ -88,10 +99,11 @@ def test_newer_options_same_bytes_and_older_scenarios_unchanged(tmp_path):
 def test_ros1_bag_reads_back_with_rosbags(tmp_path):
     out = simulate(load_scenario("smoke", SLICE), tmp_path, fmt="bag1", workers=1)
     msgs = read_topics(out / "recording.bag")
-    assert set(msgs) == set(RATES)
+    assert set(msgs) == set(RATES) | {GROUND_TRUTH}
     for topic, rate in RATES.items():
         t = np.array([stamp_ns(m) for _, m in msgs[topic]]) * 1e-9
         assert abs(len(t) - rate * 2.0) <= 1, topic
+    for topic in msgs:
         assert [m.header.seq for _, m in msgs[topic][:3]] == [0, 1, 2]
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .engine_plan import Plan, sample_times
+from .engine_plan import Plan, ground_truth_times, sample_times
 from .transforms import matrix_to_quat_xyzw
 
 BLOCK_S = 1.0  # seconds of simulated time per block
@@ -64,7 +64,7 @@ class BlockGenerator:
         qm, qdm, tau, q_true = self.enc.measure(tj, block)
         for i, ti in enumerate(tj):
             msg.joints(ns(ti), plan.robot.joint_names, qm[i], qdm[i], None if tau is None else tau[i])
-        tg = sample_times(sc.groundtruth_rate_hz, b0, b1)
+        tg = ground_truth_times(sc, b0, b1)
         p, R = body.pose(tg)
         quat = matrix_to_quat_xyzw(R)
         tum = []

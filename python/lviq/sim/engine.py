@@ -25,8 +25,9 @@ from .scenario import Scenario, ScenarioError, load_scenario
 # the message layout): the recording cache of `lviq bench` re-simulates a recording whose
 # revision differs, since its scenario.yaml alone cannot tell an upgraded simulator. Recordings
 # from before the revision was kept have no simulator.yaml and count as revision 0.
-# Revisions: 1 = the simulator since commit 1dc242c (each IMU sample the mean over its interval).
-SIMULATOR_REVISION = 1
+# Revisions: 1 = the simulator since commit 1dc242c (each IMU sample the mean over its interval);
+# 2 = the ground truth also at every camera frame and scan start (engine_plan.ground_truth_times).
+SIMULATOR_REVISION = 2
 REVISION_FILE = "simulator.yaml"
 
 

@@ -50,3 +50,19 @@ def sample_times(rate_hz: float, t_from: float, t_to: float) -> np.ndarray:
     """Times k / rate in [t_from, t_to) (exact multiples, so sensors share a clock)."""
     k0, k1 = int(np.ceil(t_from * rate_hz - 1e-9)), int(np.ceil(t_to * rate_hz - 1e-9))
     return np.arange(k0, k1) / rate_hz
+
+
+def ground_truth_times(sc, t_from: float, t_to: float) -> np.ndarray:
+    """The ground truth's times in [t_from, t_to): its own rate's grid and every instant an
+    estimator gives a pose at, each camera frame and each scan's start (= the previous scan's
+    end). evo associates an estimate with the truth at the nearest stamp; a 15 or 30 Hz frame
+    between 200 Hz samples would be scored against the truth up to 2.5 ms away, 2.5 mm at a
+    trot's 1 m/s, which on night_pronk was a fifth of `full`'s ATE (docs/viko_time.md)."""
+    times = [sample_times(sc.groundtruth_rate_hz, t_from, t_to)]
+    if sc.cameras.enabled:
+        times.append(sample_times(sc.cameras.rate_hz, t_from, t_to))
+    if sc.lidar.enabled:
+        times.append(sample_times(sc.lidar.rate_hz, t_from, t_to))
+    t = np.concatenate(times)
+    _, first = np.unique(np.round(t * 1e9).astype(np.int64), return_index=True)  # one row per ns stamp
+    return t[first]
