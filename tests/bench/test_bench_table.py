@@ -235,7 +235,8 @@ def test_seeds_draw_each_scenario_again_and_give_the_median_over_the_draws(smoke
     assert all(a < 0.01 for a in ate)  # lio's bound on smoke, on the other draw too
     md = (out / "bench.md").read_text()
     assert "| method | smoke (2 draws) |" in md
-    assert f"| lio | {float(np.median(ate)):.4f} ({min(ate):.4f}-{max(ate):.4f}, 2) |" in md
+    mm = [1e3 * a for a in ate]
+    assert f"| lio | {float(np.median(mm)):.2f} ({min(mm):.2f}-{max(mm):.2f}, 2) |" in md
 
 
 def test_the_scenarios_own_seed_is_its_own_draw_and_bad_seeds_are_one_line():

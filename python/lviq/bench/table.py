@@ -295,14 +295,16 @@ def over_draws(rows: List[BenchRow]) -> List[str]:
         return []
     methods = list(dict.fromkeys(r.method for r in rows))
     lines = ["", "Over the draws (`--seeds`): median ATE (first "
-             f"{ALIGN_SECONDS:g} s aligned) and its range, metres, of the draws with a score.", "",
+             f"{ALIGN_SECONDS:g} s aligned) and its range, millimetres (draws differ by tenths of one), of the "
+             "draws with a score.", "",
              "| method | " + " | ".join(f"{b} ({len(draws[b])} draws)" for b in several) + " |",
              "|---" * (len(several) + 1) + "|"]
     for m in methods:
         cells = []
         for b in several:
-            ate = [r.ate_rmse_m for r in rows if r.method == m and r.scenario in draws[b] and r.ate_rmse_m is not None]
-            cells.append(f"{float(np.median(ate)):.4f} ({min(ate):.4f}-{max(ate):.4f}, {len(ate)})" if ate else "-")
+            mm = [1e3 * r.ate_rmse_m for r in rows
+                  if r.method == m and r.scenario in draws[b] and r.ate_rmse_m is not None]
+            cells.append(f"{float(np.median(mm)):.2f} ({min(mm):.2f}-{max(mm):.2f}, {len(mm)})" if mm else "-")
         lines.append(f"| {m} | " + " | ".join(cells) + " |")
     return lines
 
