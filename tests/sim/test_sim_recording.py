@@ -37,9 +37,8 @@ def test_mcap_reads_back_with_mcap_ros2(smoke_dir):
     truth = np.array(stamps[GROUND_TRUTH])
     assert np.all(np.diff(truth) > 0)
     grid = stamps["/imu/data"][::2]  # the IMU's 400 Hz clock, every other sample
-    sensors = stamps["/stereo/left/image_raw"] + stamps["/velodyne_points"]
-    assert set(truth) == set(grid) | set(sensors)
     frames = stamps["/stereo/left/image_raw"]
+    assert set(truth) == set(grid) | set(frames) | set(stamps["/velodyne_points"])
     assert len(set(frames) - set(grid)) > len(frames) / 2  # most 15 Hz frames lie between 200 Hz samples
 
 
