@@ -120,23 +120,21 @@ def main(argv=None) -> int:
     e = np.array([r["velocity_error"] for r in rows]) * 1e3
     sigma = np.median(np.array([r["velocity_sigma"] for r in rows]), axis=0) * 1e3
     print(f"  velocity error RMS x y z {np.sqrt((e ** 2).mean(0)).round(1)} mm/s, median sigma {sigma.round(1)} mm/s")
-    for a in range(0, int(t[-1]) + 1, 10):
-        w = (t >= a) & (t < a + 10)
-        if w.any():
-            print(f"  {a:3d}-{a + 10:3d} s: mean velocity error x {e[w, 0].mean():+5.1f} y {e[w, 1].mean():+5.1f} "
-                  f"z {e[w, 2].mean():+5.1f} mm/s ({w.sum()} readings)")
+    # the readings of each 10 s with any (indices), for the velocity's and the position's lines
+    windows = [(a, w) for a in range(0, int(t[-1]) + 1, 10) if len(w := np.flatnonzero((t >= a) & (t < a + 10)))]
+    for a, w in windows:
+        print(f"  {a:3d}-{a + 10:3d} s: mean velocity error x {e[w, 0].mean():+5.1f} y {e[w, 1].mean():+5.1f} "
+              f"z {e[w, 2].mean():+5.1f} mm/s ({len(w)} readings)")
     # The displacement since the first reading against the ground truth's, beside the filter's
     # position σ: an error many σ wide says the estimate is surer along that axis than it is right
     # (docs/viko_time.md "The corridor's axis and the weight of the images").
     p = np.array([r["position_error"] for r in rows]) * 1e3
     p -= p[0]
     ps = np.array([r["position_sigma"] for r in rows]) * 1e3
-    for a in range(0, int(t[-1]) + 1, 10):
-        w = np.flatnonzero((t >= a) & (t < a + 10))
-        if len(w):
-            k = w[-1]
-            print(f"  {a:3d}-{a + 10:3d} s: position error since the first reading x {p[k, 0]:+6.1f} y {p[k, 1]:+6.1f} "
-                  f"z {p[k, 2]:+6.1f} mm at {t[k]:5.1f} s, sigma x {ps[k, 0]:5.1f} y {ps[k, 1]:5.1f} z {ps[k, 2]:5.1f} mm")
+    for a, w in windows:
+        k = w[-1]
+        print(f"  {a:3d}-{a + 10:3d} s: position error since the first reading x {p[k, 0]:+6.1f} y {p[k, 1]:+6.1f} "
+              f"z {p[k, 2]:+6.1f} mm at {t[k]:5.1f} s, sigma x {ps[k, 0]:5.1f} y {ps[k, 1]:5.1f} z {ps[k, 2]:5.1f} mm")
     if len(rows) > 1:  # the first reading is the origin of the displacement
         print(f"  position error over sigma, largest x y z {(np.abs(p[1:]) / ps[1:]).max(0).round(1)}")
     return 0
